@@ -261,18 +261,19 @@ impl<S: LandmarkStore> FastSlam<S> {
     fn predict(&mut self, u: &Control, dt: f64) {
         let (vehicle, q, q_sqrt) = (&*self.vehicle, &self.q, &self.q_sqrt);
         let (seed, event, version) = (self.seed, self.event, self.version);
-        self.set
-            .states_mut()
-            .par_iter_mut()
-            .with_min_len(MIN_LEN_PREDICT)
-            .enumerate()
-            .for_each(|(i, p)| match version {
-                Version::Two => fs2::predict(p, vehicle, u, dt, q),
-                Version::One => {
-                    let mut rng = stream(seed, &[purpose::PROPOSE, event, i as u64]);
-                    fs1::predict(p, vehicle, u, dt, q_sqrt, &mut rng)
-                }
-            });
+        let step = |i: usize, p: &mut Particle<S>, _: &mut Work| match version {
+            Version::Two => fs2::predict(p, vehicle, u, dt, q),
+            Version::One => {
+                let mut rng = stream(seed, &[purpose::PROPOSE, event, i as u64]);
+                fs1::predict(p, vehicle, u, dt, q_sqrt, &mut rng)
+            }
+        };
+        for_each_particle(
+            self.set.states_mut(),
+            &mut self.works,
+            MIN_LEN_PREDICT,
+            step,
+        );
     }
 
     fn observe(&mut self, z: &[Measurement]) -> Result<StepReport> {
@@ -301,15 +302,12 @@ impl<S: LandmarkStore> FastSlam<S> {
         };
 
         // 1–2: associate, propose, weight.
-        {
-            let (states, _) = self.set.parts_mut();
-            states
-                .par_iter_mut()
-                .zip(self.works.par_iter_mut())
-                .with_min_len(MIN_LEN_OBSERVE)
-                .enumerate()
-                .for_each(|(i, (p, w))| ctx.propose(i, p, w, z));
-        }
+        for_each_particle(
+            self.set.states_mut(),
+            &mut self.works,
+            MIN_LEN_OBSERVE,
+            |i, p, w| ctx.propose(i, p, w, z),
+        );
         if let Some(i) = self.works.iter().position(|w| w.failed) {
             return Err(Error::Degenerate {
                 step: self.event as usize,
@@ -329,14 +327,12 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
 
         // 4: map update, new landmarks, pruning.
-        {
-            let (states, _) = self.set.parts_mut();
-            states
-                .par_iter_mut()
-                .zip(self.works.par_iter_mut())
-                .with_min_len(MIN_LEN_OBSERVE)
-                .for_each(|(p, w)| ctx.update_map(p, w, z));
-        }
+        for_each_particle(
+            self.set.states_mut(),
+            &mut self.works,
+            MIN_LEN_OBSERVE,
+            |_, p, w| ctx.update_map(p, w, z),
+        );
         self.set.check_weights(self.event as usize)?;
 
         // 5: resample.
@@ -509,6 +505,30 @@ impl Ctx {
                 &mut w.keys,
             );
         }
+    }
+}
+
+/// Runs `f(i, particle i, work i)` for every particle: in rayon tasks of at
+/// least `min_len` particles, or in a plain loop when one task or one thread
+/// would run them all anyway (saving rayon's overhead at every control
+/// step). Each call touches only its own particle and work, with its own
+/// random stream, so both paths give bit-identical results.
+fn for_each_particle<S, F>(states: &mut [Particle<S>], works: &mut [Work], min_len: usize, f: F)
+where
+    S: LandmarkStore,
+    F: Fn(usize, &mut Particle<S>, &mut Work) + Send + Sync,
+{
+    if states.len() <= min_len || rayon::current_num_threads() == 1 {
+        for (i, (p, w)) in states.iter_mut().zip(works.iter_mut()).enumerate() {
+            f(i, p, w);
+        }
+    } else {
+        states
+            .par_iter_mut()
+            .zip(works.par_iter_mut())
+            .with_min_len(min_len)
+            .enumerate()
+            .for_each(|(i, (p, w))| f(i, p, w));
     }
 }
 
