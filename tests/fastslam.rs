@@ -499,6 +499,11 @@ fn configs_and_results_round_trip_through_serde() {
         toml::from_str::<SlamConfig>("particle = 7").is_err(),
         "unknown fields are rejected"
     );
+    let k: SlamConfig = toml::from_str("association = \"known\"\nstore = \"tree\"").unwrap();
+    assert!(
+        matches!(k.association, metapf::slam::run::Association::Known)
+            && k.store == StoreKind::Tree
+    );
     let d = SlamConfig::default();
     assert_eq!((d.particles, d.seed, d.store), (100, 0, StoreKind::Tree));
     // An optimiser named by its type tag.
