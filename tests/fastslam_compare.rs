@@ -217,3 +217,40 @@ fn fastslam2_is_more_accurate_than_fastslam1_with_poor_odometry() {
     println!("mean robot RMSE: FastSLAM 2.0 {two:.3} m, 1.0 {one:.3} m");
     assert!(two < one);
 }
+
+/// The numerical-health check of `tests/fastslam.rs` on full loops: 30
+/// seeds, both filters, every landmark covariance positive definite at every
+/// scan, every pose and weight finite.
+#[test]
+#[ignore = "sixty full loops; run with --release -- --ignored"]
+fn full_loops_stay_finite_and_positive_definite() {
+    use metapf::slam::fastslam::feature::is_pd2;
+    use metapf::slam::fastslam::{FastSlam, Version};
+    use metapf::slam::store::{LandmarkStore, TreeStore};
+    for seed in 0..30 {
+        let log = simulate(&Map::builtin(), &SimConfig::paper(), 200 + seed).unwrap();
+        for v in [Version::One, Version::Two] {
+            let mut f = FastSlam::<TreeStore>::new(v, &log, &cfg(10, seed)).unwrap();
+            for e in &log.events {
+                f.process(e).unwrap();
+                if matches!(e, Event::Observe { .. }) {
+                    for p in f.particles().states() {
+                        assert!(p.pose.iter().all(|x| x.is_finite()), "seed {seed} {v:?}");
+                        p.map.for_each(|k, lm| {
+                            assert!(
+                                lm.mean.iter().all(|x| x.is_finite()),
+                                "seed {seed} {v:?} landmark {k}"
+                            );
+                            assert!(
+                                is_pd2(&lm.cov),
+                                "seed {seed} {v:?} landmark {k}: {}",
+                                lm.cov
+                            );
+                        });
+                    }
+                    assert!(f.particles().log_weights().iter().all(|w| w.is_finite()));
+                }
+            }
+        }
+    }
+}
