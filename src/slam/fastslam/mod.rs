@@ -220,7 +220,9 @@ impl<S: LandmarkStore> FastSlam<S> {
 
     /// Gives every particle the map `map` (e.g. one built earlier); with
     /// [`crate::slam::store::TreeStore`] the particles share it until they
-    /// write to it. `next_key` is set past the largest key.
+    /// write to it. `next_key` is set past the largest key. Under unknown
+    /// association a prior landmark seen fewer than `min_observations` times
+    /// counts as tentative and may be pruned.
     pub fn set_prior_map(&mut self, map: &S) {
         let mut next = 0;
         map.for_each(|k, _| next = next.max(k + 1));
