@@ -17,7 +17,7 @@ use super::sensor::{innovation, observe, observe_jacobians};
 use super::store::{Landmark, LandmarkStore};
 use super::vehicle::Pose;
 use crate::error::{Error, Result};
-use nalgebra::{Matrix2, Matrix3};
+use nalgebra::{Matrix2, Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -155,6 +155,8 @@ pub struct Associated {
     nearest: Vec<f64>,
     /// Per measurement: already associated (scratch).
     used: Vec<bool>,
+    /// Per measurement: the measured direction in the world frame (scratch).
+    directions: Vec<Vector2<f64>>,
 }
 
 impl Associated {
@@ -196,6 +198,27 @@ pub fn associate_known<S: LandmarkStore>(
     Ok(())
 }
 
+/// The predicted observation of landmark `lm` from the pose Gaussian
+/// `(xv, pv)` and the inverse of its innovation covariance
+/// `S = Hf Pf Hfᵀ + Hv Pv Hvᵀ + R`; `None` when `S` is singular.
+fn predict(
+    lm: &Landmark,
+    xv: &Pose,
+    pv: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+    let (hv, hf) = observe_jacobians(xv, &lm.mean);
+    let s = hf * lm.cov * hf.transpose() + hv * pv * hv.transpose() + r;
+    Some((observe(xv, &lm.mean), s.try_inverse()?))
+}
+
+/// `νᵀ S⁻¹ ν` for `ν = z ⊖ ẑ`; `None` when not finite.
+fn distance2(z: &Measurement, zhat: &Vector2<f64>, s_inv: &Matrix2<f64>) -> Option<f64> {
+    let nu = innovation(&z.z(), zhat);
+    let d2 = (s_inv * nu).dot(&nu);
+    d2.is_finite().then_some(d2)
+}
+
 /// Mahalanobis² of measurement `z` against landmark `lm` seen from the pose
 /// Gaussian `(xv, pv)`: `νᵀ S⁻¹ ν` with
 /// `S = Hf Pf Hfᵀ + Hv Pv Hvᵀ + R`; `None` when not finite.
@@ -206,16 +229,81 @@ pub fn mahalanobis2(
     pv: &Matrix3<f64>,
     r: &Matrix2<f64>,
 ) -> Option<f64> {
-    let (hv, hf) = observe_jacobians(xv, &lm.mean);
-    let s = hf * lm.cov * hf.transpose() + hv * pv * hv.transpose() + r;
-    let nu = innovation(&z.z(), &observe(xv, &lm.mean));
-    let d2 = (s.try_inverse()? * nu).dot(&nu);
-    d2.is_finite().then_some(d2)
+    let (zhat, s_inv) = predict(lm, xv, pv, r)?;
+    distance2(z, &zhat, &s_inv)
+}
+
+/// Whether a symmetric 2×2 matrix is positive definite.
+fn pd2(m: &Matrix2<f64>) -> bool {
+    m[(0, 0)] > 0.0 && m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)] > 0.0
+}
+
+/// Relative margin that absorbs rounding in [`surely_beyond`].
+const MARGIN: f64 = 1e-6;
+
+/// A cheap test (no `hypot`, no `atan2`) that the Mahalanobis² of every
+/// measurement of `z` to landmark `lm` exceeds `threshold` for certain.
+///
+/// For a positive definite `S` the smallest `νᵀ S⁻¹ ν` over all `ν` with a
+/// given range component is `ν_r² / S_rr` (a Schur complement), and likewise
+/// `ν_b² / S_bb`: each is a lower bound on the Mahalanobis². Both diagonal
+/// entries have closed forms in the unit vector `u` from the pose to the
+/// landmark and its normal `w` (the rows of `Hf`, `Hv` at distance `d`):
+/// `S_rr = uᵀ(Pf + Pv_xy)u + R_rr`,
+/// `S_bb = wᵀ(Pf + Pv_xy)w / d² + 2 wᵀPv_xyθ / d + Pv_θθ + R_bb`.
+/// A measurement is out of reach when `|d − z_r| > √(threshold · S_rr)` or
+/// its bearing is farther than `β = √(threshold · S_bb)` from the
+/// landmark's, tested as `cos Δb < 1 − β²/2 ≤ cos β` with the measured
+/// direction `dirs[j] = (cos, sin)(φ + b_j)`.
+fn surely_beyond(
+    z: &[Measurement],
+    dirs: &[Vector2<f64>],
+    lm: &Landmark,
+    xv: &Pose,
+    pv: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+    threshold: f64,
+) -> bool {
+    let delta = lm.mean - Vector2::new(xv.x, xv.y);
+    let d2 = delta.norm_squared();
+    if !(d2 > 0.0 && d2.is_finite()) || !pd2(&lm.cov) {
+        return false;
+    }
+    let d = d2.sqrt();
+    let u = delta / d;
+    let p = lm.cov + pv.fixed_view::<2, 2>(0, 0);
+    let k = threshold * (1.0 + MARGIN);
+    let reach_r2 = k * ((p * u).dot(&u) + r[(0, 0)]);
+    let far_r = |m: &Measurement| {
+        let dr = d - m.range;
+        dr * dr > reach_r2
+    };
+    // Most landmarks are out of range of every measurement: no bearing work.
+    if z.iter().all(far_r) {
+        return true;
+    }
+    let w = Vector2::new(-u.y, u.x);
+    let s_bb = (p * w).dot(&w) / d2
+        + 2.0 * w.dot(&pv.fixed_view::<2, 1>(0, 2)) / d
+        + pv[(2, 2)]
+        + r[(1, 1)];
+    let cos_reach = 1.0 - 0.5 * k * s_bb;
+    z.iter()
+        .zip(dirs)
+        .all(|(m, dir)| far_r(m) || delta.dot(dir) < d * (cos_reach - MARGIN))
 }
 
 /// Unknown association of the measurements `z` with `map` from the pose
 /// Gaussian `(xv, pv)` (see the module doc). `gate` and `new_landmark` are
 /// Mahalanobis² thresholds.
+///
+/// A landmark whose Mahalanobis² to every measurement provably exceeds both
+/// thresholds (bounds on the range and bearing residuals, see
+/// `surely_beyond`) is
+/// skipped without predicting its observation: it could neither be a
+/// candidate nor change whether a measurement is farther than
+/// `new_landmark` from every landmark, so the result is the same as
+/// evaluating every pair.
 #[allow(clippy::too_many_arguments)]
 pub fn associate_nearest<S: LandmarkStore>(
     z: &[Measurement],
@@ -232,9 +320,25 @@ pub fn associate_nearest<S: LandmarkStore>(
     out.nearest.clear();
     out.nearest.resize(z.len(), f64::INFINITY);
     let (cands, nearest) = (&mut out.candidates, &mut out.nearest);
+    let threshold = gate.max(new_landmark);
+    // The bound needs positive definite covariances: checked once for the
+    // pose and the sensor, per landmark for the features.
+    let use_bound = (*pv == Matrix3::zeros() || pv.cholesky().is_some()) && pd2(r);
+    out.directions.clear();
+    out.directions.extend(z.iter().map(|m| {
+        let (s, c) = (xv.z + m.bearing).sin_cos();
+        Vector2::new(c, s)
+    }));
+    let dirs = &out.directions;
     map.for_each(|key, lm| {
+        if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, threshold) {
+            return;
+        }
+        let Some((zhat, s_inv)) = predict(lm, xv, pv, r) else {
+            return;
+        };
         for (j, m) in z.iter().enumerate() {
-            if let Some(d2) = mahalanobis2(m, lm, xv, pv, r) {
+            if let Some(d2) = distance2(m, &zhat, &s_inv) {
                 nearest[j] = nearest[j].min(d2);
                 if d2 < gate {
                     cands.push((d2, j, key));
@@ -266,6 +370,148 @@ pub fn associate_nearest<S: LandmarkStore>(
 /// Whether landmark `lm` is predicted visible from `pose` by a sensor of
 /// range `range` (inside 90 % of the range, bearing within ±80°).
 pub fn predicted_visible(pose: &Pose, lm: &Landmark, range: f64) -> bool {
+    let (dx, dy) = (lm.mean.x - pose.x, lm.mean.y - pose.y);
+    let limit = VISIBLE_RANGE_FRACTION * range;
+    // Clearly out of range: skip the hypot/atan2 (margin for rounding).
+    if dx * dx + dy * dy > limit * limit * (1.0 + 1e-9) {
+        return false;
+    }
     let z = observe(pose, &lm.mean);
     z[0] < VISIBLE_RANGE_FRACTION * range && z[1].abs() < VISIBLE_BEARING
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+    use rand::RngExt;
+
+    fn measurement(range: f64, bearing: f64) -> Measurement {
+        Measurement {
+            range,
+            bearing,
+            id: None,
+        }
+    }
+
+    /// A random symmetric positive definite 2×2 matrix with eigenvalues in
+    /// `[lo, hi]`.
+    fn spd2(rng: &mut crate::rng::Rng, lo: f64, hi: f64) -> Matrix2<f64> {
+        let (a, b) = (rng.random_range(lo..hi), rng.random_range(lo..hi));
+        let t: f64 = rng.random_range(0.0..std::f64::consts::PI);
+        let q = nalgebra::Rotation2::new(t).into_inner();
+        q * Matrix2::new(a, 0.0, 0.0, b) * q.transpose()
+    }
+
+    /// The pre-test never skips a landmark that some measurement could
+    /// reach: whenever `surely_beyond` says so, every exact Mahalanobis² is
+    /// above the threshold. Measurements are drawn near the landmark as well
+    /// as anywhere, so both outcomes occur often.
+    #[test]
+    fn surely_beyond_is_a_lower_bound() {
+        let mut rng = stream(11, &[0]);
+        let (mut skipped, mut kept) = (0, 0);
+        for _ in 0..20_000 {
+            let xv = Pose::new(
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let a = nalgebra::Matrix3::<f64>::from_fn(|_, _| rng.random_range(-0.2..0.2));
+            let pv = a * a.transpose();
+            let (sr, sb) = (rng.random_range(0.05..1.0), rng.random_range(0.005..0.05));
+            let c = rng.random_range(-0.9..0.9) * sr * sb;
+            let r = Matrix2::new(sr * sr, c, c, sb * sb);
+            let lm = Landmark::new(
+                Vector2::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0)),
+                spd2(&mut rng, 1e-4, 4.0),
+                0,
+            );
+            let zl = observe(&xv, &lm.mean);
+            let count = rng.random_range(1..=3);
+            let z: Vec<_> = (0..count)
+                .map(|_| {
+                    // Near the landmark on a random scale: from well inside
+                    // the gate to far outside it.
+                    let s: f64 = 10f64.powf(rng.random_range(-1.0..2.0));
+                    measurement(
+                        (zl[0] + s * rng.random_range(-1.0..1.0)).abs(),
+                        zl[1] + s * rng.random_range(-0.1..0.1),
+                    )
+                })
+                .collect();
+            let dirs: Vec<_> = z
+                .iter()
+                .map(|m| Vector2::new((xv.z + m.bearing).cos(), (xv.z + m.bearing).sin()))
+                .collect();
+            let threshold = rng.random_range(1.0..60.0);
+            if surely_beyond(&z, &dirs, &lm, &xv, &pv, &r, threshold) {
+                skipped += 1;
+                for m in &z {
+                    let d2 = mahalanobis2(m, &lm, &xv, &pv, &r).unwrap();
+                    assert!(d2 > threshold, "skipped at d2 = {d2} <= {threshold}");
+                }
+            } else {
+                kept += 1;
+            }
+        }
+        assert!(
+            skipped > 2_000 && kept > 2_000,
+            "{skipped} skipped, {kept} kept"
+        );
+    }
+
+    /// The pre-test does not change the association: the same result as
+    /// evaluating every pair without it.
+    #[test]
+    fn associate_nearest_equals_every_pair() {
+        use crate::slam::store::TreeStore;
+        let mut rng = stream(12, &[0]);
+        for _ in 0..200 {
+            let mut map = TreeStore::default();
+            for key in 0..60 {
+                let mean =
+                    Vector2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+                map.insert(key, Landmark::new(mean, spd2(&mut rng, 0.01, 2.0), 0));
+            }
+            let xv = Pose::new(0.5, -1.0, rng.random_range(-3.1..3.1));
+            let pv = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.1, 0.2, 0.003));
+            let r = Matrix2::from_diagonal(&Vector2::new(1.0, 0.0012));
+            let z: Vec<_> = (0..8)
+                .map(|k| {
+                    let lm = map.get(k * 7).unwrap().mean;
+                    let zl = observe(&xv, &lm);
+                    measurement(zl[0] + rng.random_range(-2.0..2.0), zl[1] + 0.02)
+                })
+                .collect();
+            let mut fast = Associated::default();
+            associate_nearest(&z, &map, &xv, &pv, &r, 9.21, 50.0, &mut fast);
+            // Every pair, as the definition in the module doc says.
+            let mut pairs = Vec::new();
+            let mut nearest = vec![f64::INFINITY; z.len()];
+            map.for_each(|key, lm| {
+                for (j, m) in z.iter().enumerate() {
+                    let d2 = mahalanobis2(m, lm, &xv, &pv, &r).unwrap();
+                    nearest[j] = nearest[j].min(d2);
+                    if d2 < 9.21 {
+                        pairs.push((d2, j, key));
+                    }
+                }
+            });
+            pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            let (mut matched, mut used) = (Vec::new(), vec![false; z.len()]);
+            for &(_, j, key) in &pairs {
+                if !used[j] && !matched.iter().any(|&(_, k)| k == key) {
+                    used[j] = true;
+                    matched.push((j, key));
+                }
+            }
+            matched.sort_unstable();
+            let new: Vec<_> = (0..z.len())
+                .filter(|&j| !used[j] && nearest[j] > 50.0)
+                .collect();
+            assert_eq!(fast.matched, matched);
+            assert_eq!(fast.new, new);
+        }
+    }
 }
