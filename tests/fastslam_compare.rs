@@ -68,6 +68,61 @@ fn fastslam2_resamples_less_than_fastslam1() {
     }
 }
 
+/// Per pose component, the mean over observation epochs (that re-observe a
+/// landmark) and particles of `sqrt(Pv_refined,ii / Pv_predicted,ii)`: how
+/// much FastSLAM 2.0's observation-refined proposal narrows the predicted
+/// pose Gaussian (1 = the proposal is the motion prior).
+fn proposal_narrowing(sim: &SimConfig, seed: u64, events: usize) -> [f64; 3] {
+    use metapf::slam::association::{Associated, associate_known};
+    use metapf::slam::fastslam::{FastSlam, Version, fs2};
+    use metapf::slam::store::TreeStore;
+    let log = truncated(sim, seed, events);
+    let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg(10, seed)).unwrap();
+    let mut assoc = Associated::default();
+    let (mut sum, mut n) = ([0.0; 3], 0.0);
+    for e in &log.events {
+        if let Event::Observe { z } = e {
+            for p in f.particles().states() {
+                associate_known(z, &p.map, &mut assoc).unwrap();
+                if assoc.matched.is_empty() {
+                    continue;
+                }
+                let (_, refined) = fs2::refine(p, z, &assoc.matched, &log.r).unwrap();
+                for (i, s) in sum.iter_mut().enumerate() {
+                    *s += (refined[(i, i)] / p.pv[(i, i)]).sqrt();
+                }
+                n += 1.0;
+            }
+        }
+        f.process(e).unwrap();
+    }
+    assert!(n > 0.0);
+    sum.map(|s| s / n)
+}
+
+/// Why FastSLAM 2.0 does not beat FastSLAM 1.0 on the paper preset: its
+/// odometry is accurate next to its sensor. Over one 0.2 s scan interval the
+/// predicted pose spread is ~7 mm and ~0.03° (σV = 0.1 m/s, σG = 1° at 20 Hz)
+/// against σr = 0.1 m and σb = 1° for the one or two landmarks in view, so
+/// the refined proposal (eqs. 6–7) is the motion prior to within a few per
+/// cent and the two filters draw from nearly the same distribution: both
+/// collapse onto one trajectory hypothesis (particle spread ~5 cm against a
+/// ~1.7 m error), whose drift decides the RMSE. Measured with 10 particles
+/// over data seeds 0..40 and 16 filter seeds each, mean robot RMSE FastSLAM
+/// 2.0 1.78 m, 1.0 1.83 m (paired difference −0.05 ± 0.05 m): a tie, so no
+/// test here claims either wins on this preset. With poor odometry the
+/// proposal does narrow the prior.
+#[test]
+fn paper_preset_proposal_is_nearly_the_motion_prior() {
+    let paper = proposal_narrowing(&SimConfig::paper(), 0, 2000);
+    let poor = proposal_narrowing(&poor_odometry(), 0, 2000);
+    println!(
+        "sqrt(refined / predicted) per pose component: paper {paper:?}, poor odometry {poor:?}"
+    );
+    assert!(paper.iter().all(|&r| r > 0.98 && r <= 1.0), "{paper:?}");
+    assert!(poor[0] < 0.8 && poor[1] < 0.8, "{poor:?}");
+}
+
 /// Distinct landmarks measured in the log: the landmarks the sensor model
 /// (range and forward half-plane) let the vehicle see along its true path.
 fn landmarks_in_view(log: &SlamLog) -> usize {
@@ -195,7 +250,8 @@ fn pruning_keeps_clutter_out_of_the_map() {
 /// likelihood and its particle set degenerates at nearly every scan;
 /// FastSLAM 2.0's proposal puts its samples where the observations are.
 /// (On the paper preset itself, whose odometry is accurate, the two tie:
-/// see the report.) Slow in a debug build:
+/// see `paper_preset_proposal_is_nearly_the_motion_prior`.) Slow in a debug
+/// build:
 /// `cargo test --release --test fastslam_compare -- --ignored`.
 #[test]
 #[ignore = "twenty full loops per filter; run with --release -- --ignored"]

@@ -118,7 +118,7 @@ pub fn sample_predicted<S: LandmarkStore>(p: &mut Particle<S>, rng: &mut Rng) ->
 mod tests {
     use super::*;
     use crate::rng::stream;
-    use crate::slam::fastslam::gauss::log_normal2;
+    use crate::slam::fastslam::gauss::{log_normal2, pose_delta};
     use crate::slam::sensor::{innovation, observe, observe_jacobians};
     use crate::slam::store::{Landmark, TreeStore};
     use nalgebra::Vector2;
@@ -189,6 +189,126 @@ mod tests {
             assert_eq!(q.pv, Matrix3::zeros());
             assert_ne!(q.pose, p.pose);
         }
+    }
+
+    /// A particle with a wide prior `p0` and two landmarks, measured from a
+    /// pose well away from its mean (so the first refinement moves the mean
+    /// enough for the second feature's linearisation point to matter).
+    fn setup_two() -> (Particle<TreeStore>, Vec<Measurement>, Matrix2<f64>) {
+        let mut p = Particle::<TreeStore>::new(Pose::new(1.0, -2.0, 0.3));
+        p.pv = Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02);
+        let lms = [
+            Landmark::new(
+                Vector2::new(8.0, 3.0),
+                Matrix2::new(0.04, 0.01, 0.01, 0.09),
+                0,
+            ),
+            Landmark::new(
+                Vector2::new(-2.0, 6.0),
+                Matrix2::new(0.02, 0.0, 0.0, 0.05),
+                0,
+            ),
+        ];
+        let truth = Pose::new(1.6, -2.7, 0.42);
+        let mut z = Vec::new();
+        for (key, lm) in lms.iter().enumerate() {
+            p.map.insert(key, *lm);
+            let zi = observe(&truth, &lm.mean);
+            z.push(Measurement {
+                range: zi[0],
+                bearing: zi[1],
+                id: Some(key),
+            });
+        }
+        (p, z, Matrix2::new(0.01, 0.0, 0.0, 3e-4))
+    }
+
+    /// One information-form refinement step (paper eqs. 6–7) linearised at
+    /// `xv`: `Pv' = (Hvᵀ Sf⁻¹ Hv + Pv⁻¹)⁻¹`, `xv' = xv + Pv' Hvᵀ Sf⁻¹ ν`.
+    fn info_step(
+        xv: &Pose,
+        pv: &Matrix3<f64>,
+        lm: &Landmark,
+        z: &Vector2<f64>,
+        r: &Matrix2<f64>,
+    ) -> (Pose, Matrix3<f64>) {
+        let (hv, hf) = observe_jacobians(xv, &lm.mean);
+        let sinv = (hf * lm.cov * hf.transpose() + r).try_inverse().unwrap();
+        let p = (hv.transpose() * sinv * hv + pv.try_inverse().unwrap())
+            .try_inverse()
+            .unwrap();
+        let nu = innovation(z, &observe(xv, &lm.mean));
+        (xv + p * hv.transpose() * sinv * nu, p)
+    }
+
+    /// `log N(d; 0, P)` by the textbook formula.
+    fn log_gauss3(d: &nalgebra::Vector3<f64>, p: &Matrix3<f64>) -> f64 {
+        let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+        -0.5 * (d.transpose() * p.try_inverse().unwrap() * d)[0]
+            - 0.5 * p.determinant().ln()
+            - 1.5 * ln_2pi
+    }
+
+    #[test]
+    fn refine_relinearises_each_feature_at_the_refined_mean() {
+        let (p, z, r) = setup_two();
+        let (xv, pv) = refine(&p, &z, &[(0, 0), (1, 1)], &r).unwrap();
+        let (l0, l1) = (p.map.get(0).unwrap(), p.map.get(1).unwrap());
+        let (x1, p1) = info_step(&p.pose, &p.pv, l0, &z[0].z(), &r);
+        let (x2, p2) = info_step(&x1, &p1, l1, &z[1].z(), &r);
+        assert!((pv - p2).abs().max() < 1e-12, "{pv} vs {p2}");
+        assert!((xv - x2).abs().max() < 1e-12, "{xv} vs {x2}");
+        // The test discriminates: linearising the second feature at the
+        // predicted mean instead gives a visibly different proposal.
+        let (hv, hf) = observe_jacobians(&p.pose, &l1.mean);
+        let sinv = (hf * l1.cov * hf.transpose() + r).try_inverse().unwrap();
+        let p_stale = (hv.transpose() * sinv * hv + p1.try_inverse().unwrap())
+            .try_inverse()
+            .unwrap();
+        let nu = innovation(&z[1].z(), &observe(&p.pose, &l1.mean));
+        let x_stale = x1 + p_stale * hv.transpose() * sinv * nu;
+        assert!((x_stale - x2).abs().max() > 1e-3, "{x_stale} vs {x2}");
+    }
+
+    #[test]
+    fn weight_is_likelihood_times_prior_over_proposal_at_the_sample() {
+        let (p, z, r) = setup_two();
+        let matched = [(0, 0), (1, 1)];
+        let (xr, pr) = refine(&p, &z, &matched, &r).unwrap();
+        let mut q = p.clone();
+        let mut out = ProposalGaussians::default();
+        let mut lin = Vec::new();
+        let dlw = propose(
+            &mut q,
+            &z,
+            &matched,
+            &r,
+            &mut stream(3, &[]),
+            &mut out,
+            &mut lin,
+        )
+        .unwrap();
+        let x = q.pose;
+        assert_eq!(q.pv, Matrix3::zeros());
+        assert_eq!((out.prior.0, out.prior.1), (p.pose, p.pv));
+        assert_eq!((out.proposal.0, out.proposal.1), (xr, pr));
+        // p(z | x) = Π N(ν; 0, Hf Pf Hfᵀ + R) at the sample, Pf not updated.
+        let mut expect = 0.0;
+        for &(j, key) in &matched {
+            let lm = p.map.get(key).unwrap();
+            assert_eq!(q.map.get(key).unwrap().cov, lm.cov);
+            let (_, hf) = observe_jacobians(&x, &lm.mean);
+            let sf = hf * lm.cov * hf.transpose() + r;
+            let nu = innovation(&z[j].z(), &observe(&x, &lm.mean));
+            let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+            expect += -0.5 * (nu.transpose() * sf.try_inverse().unwrap() * nu)[0]
+                - 0.5 * sf.determinant().ln()
+                - ln_2pi;
+        }
+        // · prior N(x; predicted) / proposal N(x; refined).
+        expect += log_gauss3(&pose_delta(&x, &p.pose), &p.pv);
+        expect -= log_gauss3(&pose_delta(&x, &xr), &pr);
+        assert!((dlw - expect).abs() < 1e-9, "{dlw} vs {expect}");
     }
 
     #[test]
