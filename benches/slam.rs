@@ -6,7 +6,10 @@
 //!   the loop (divide by M for the time per particle per observation step);
 //! - `store_step/{tree,flat}/N`: one observation step (FastSLAM 2.0, M = 100
 //!   particles, resampling at every step) in the corridor scenario with N
-//!   landmarks already mapped and about six in view (issue 6).
+//!   landmarks already mapped and about six in view (issue 6);
+//! - `threads/T`: FastSLAM 2.0 over one loop of the paper preset with
+//!   M = 1000 particles in a T-thread pool, T = 1, 2 (issue 6: the speed-up
+//!   from parallel particles; the results are bit-identical).
 //!
 //! `cargo bench --bench slam -- --warm-up-time 1 --measurement-time 3`
 
@@ -21,8 +24,12 @@ use metapf::slam::store::{FlatStore, LandmarkStore, TreeStore};
 use std::hint::black_box;
 
 fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    threads(1, f)
+}
+
+fn threads<R: Send>(n: usize, f: impl FnOnce() -> R + Send) -> R {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(n)
         .build()
         .expect("rayon pool")
         .install(f)
@@ -151,5 +158,30 @@ fn store_bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, loop_bench, step_bench, store_bench);
+fn threads_bench(c: &mut Criterion) {
+    let log = simulate(&Map::builtin(), &SimConfig::paper(), 1).expect("simulate");
+    let cfg = SlamConfig {
+        particles: 1000,
+        seed: 1,
+        ..SlamConfig::default()
+    };
+    let mut g = c.benchmark_group("threads");
+    g.sample_size(10);
+    for t in [1, 2] {
+        g.bench_with_input(BenchmarkId::from_parameter(t), &t, |b, &t| {
+            threads(t, || {
+                b.iter(|| black_box(run(&Algorithm::FastSlam2, &log, &cfg).expect("run")))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    loop_bench,
+    step_bench,
+    store_bench,
+    threads_bench
+);
 criterion_main!(benches);
