@@ -266,7 +266,7 @@ fn surely_beyond(
 ) -> bool {
     let delta = lm.mean - Vector2::new(xv.x, xv.y);
     let d2 = delta.norm_squared();
-    if !(d2 > 0.0 && d2.is_finite()) || !pd2(&lm.cov) {
+    if !(d2 > 0.0 && d2.is_finite() && pd2(&lm.cov)) {
         return false;
     }
     let d = d2.sqrt();
