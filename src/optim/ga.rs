@@ -14,19 +14,19 @@
 
 use crate::error::{Error, Result};
 use crate::optim::de::validate_run;
-use crate::optim::scope::{PopulationSearch, Scope, SearchResult, run_scoped};
+use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 use crate::optim::search::{
     EarlyStop, Limits, PopulationObjective, SearchPopulation, StopTracker, clamp_or_wrap, diff,
     sanitize,
 };
 use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
-    WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
 use crate::rng::Rng;
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The crossover operator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -101,13 +101,13 @@ impl Default for GaConfig {
     }
 }
 
-impl GaConfig {
-    fn limits(&self) -> Limits {
-        Limits {
-            g_max: self.g_max,
-            max_evaluations: None,
-            early_stop: self.early_stop,
-        }
+impl ScopedOptimizer for GaConfig {
+    type Engine = Self;
+    fn engine(&self) -> Cow<'_, Self> {
+        Cow::Borrowed(self)
+    }
+    fn settings(&self) -> RunSettings {
+        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
     }
 }
 
@@ -157,10 +157,7 @@ impl PopulationSearch for GaConfig {
         let mut elite = vec![false; np];
         let (mut generations, mut evaluations) = (0, 0);
         let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while generations < limits.g_max {
-            if limits.max_evaluations.is_some_and(|m| evaluations + np > m) {
-                break;
-            }
+        while limits.allow(generations, evaluations, np) {
             for (k, o) in order.iter_mut().enumerate() {
                 *o = k;
             }
@@ -217,11 +214,7 @@ impl PopulationSearch for GaConfig {
             generations += 1;
             std::mem::swap(&mut pop.genomes, &mut next);
             std::mem::swap(&mut pop.fitness, &mut fnext);
-            let best = pop.fitness[pop.best()];
-            if let Some(t) = trace.as_deref_mut() {
-                t.push(best);
-            }
-            if stop.should_stop(best) {
+            if stop.end_generation(pop, trace.as_deref_mut()) {
                 break;
             }
         }
@@ -298,48 +291,12 @@ impl WeightOptimizer for GaConfig {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        Ok(run_scoped(
-            self,
-            self.scope,
-            self.limits(),
-            self.weight_update,
-            problem,
-            pop,
-            ctx,
-        )?
-        .0)
+        Ok(self.run_step(problem, pop, ctx)?.0)
     }
     fn clone_box(&self) -> Box<dyn WeightOptimizer> {
         Box::new(self.clone())
     }
     fn as_minimizer(&self) -> Option<&dyn Minimizer> {
         Some(self)
-    }
-}
-
-impl Minimizer for GaConfig {
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn check(&self) -> Result<()> {
-        WeightOptimizer::validate(self)
-    }
-    fn limits(&self) -> Limits {
-        GaConfig::limits(self)
-    }
-    fn search_population(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchSummary> {
-        let r = self.search(pop, obj, rng, limits, trace)?;
-        Ok(SearchSummary {
-            generations: r.generations,
-            evaluations: r.evaluations,
-            ..Default::default()
-        })
     }
 }

@@ -1,14 +1,11 @@
 //! The paper's optimiser configurations, and every built-in optimiser by
 //! name.
 
-use super::de::strategy::Rand1;
 use super::de::{DeConfig, MdeConfig};
 use super::demc::DeMcConfig;
 use super::ga::GaConfig;
-use super::param::Param;
 use super::pso::PsoConfig;
-use super::scope::Scope;
-use super::{NoOptimizer, WeightOptimizer, WeightUpdate};
+use super::{NoOptimizer, WeightOptimizer};
 use crate::error::{Error, Result};
 
 /// The names [`by_name`] knows.
@@ -23,16 +20,7 @@ pub const NAMES: [&str; 6] = ["none", "de-fastslam", "mde-fastslam2", "pso", "ga
 /// assert_eq!((de.np, de.g_max), (10, 1000));
 /// ```
 pub fn de_fastslam() -> DeConfig {
-    DeConfig {
-        strategy: Box::new(Rand1 {}),
-        f: Param::Fixed(0.4),
-        cr: Param::Fixed(0.8),
-        np: 10,
-        g_max: 1000,
-        early_stop: None,
-        scope: Scope::PerParticle,
-        weight_update: WeightUpdate::Fitness,
-    }
+    DeConfig::default()
 }
 
 /// MDE-FastSLAM 2.0 (section IV.B): strategies 18a (`best/1`), 18b

@@ -16,17 +16,17 @@
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::optim::de::validate_run;
-use crate::optim::scope::{PopulationSearch, Scope, SearchResult, run_scoped};
+use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 use crate::optim::search::{
     EarlyStop, Limits, PopulationObjective, SearchPopulation, StopTracker, diff, sanitize,
 };
 use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
-    WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
 use crate::rng::Rng;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// PSO configuration. Defaults: `NP = 10`, `G_max = 1000`, Clerc–Kennedy
 /// constriction values `w = 0.7298`, `c1 = c2 = 1.49618`, velocity clamp
@@ -71,13 +71,13 @@ impl Default for PsoConfig {
     }
 }
 
-impl PsoConfig {
-    fn limits(&self) -> Limits {
-        Limits {
-            g_max: self.g_max,
-            max_evaluations: None,
-            early_stop: self.early_stop,
-        }
+impl ScopedOptimizer for PsoConfig {
+    type Engine = Self;
+    fn engine(&self) -> Cow<'_, Self> {
+        Cow::Borrowed(self)
+    }
+    fn settings(&self) -> RunSettings {
+        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
     }
 }
 
@@ -122,10 +122,7 @@ impl PopulationSearch for PsoConfig {
         let mut fx = vec![0.0; np];
         let (mut generations, mut evaluations) = (0, 0);
         let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while generations < limits.g_max {
-            if limits.max_evaluations.is_some_and(|m| evaluations + np > m) {
-                break;
-            }
+        while limits.allow(generations, evaluations, np) {
             let g = pop.best();
             for i in 0..np {
                 let (lo, hi) = pop.bounds(i);
@@ -159,11 +156,7 @@ impl PopulationSearch for PsoConfig {
                     pop.genomes[i * d..(i + 1) * d].copy_from_slice(&x[i * d..(i + 1) * d]);
                 }
             }
-            let best = pop.fitness[pop.best()];
-            if let Some(t) = trace.as_deref_mut() {
-                t.push(best);
-            }
-            if stop.should_stop(best) {
+            if stop.end_generation(pop, trace.as_deref_mut()) {
                 break;
             }
         }
@@ -202,48 +195,12 @@ impl WeightOptimizer for PsoConfig {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        Ok(run_scoped(
-            self,
-            self.scope,
-            self.limits(),
-            self.weight_update,
-            problem,
-            pop,
-            ctx,
-        )?
-        .0)
+        Ok(self.run_step(problem, pop, ctx)?.0)
     }
     fn clone_box(&self) -> Box<dyn WeightOptimizer> {
         Box::new(self.clone())
     }
     fn as_minimizer(&self) -> Option<&dyn Minimizer> {
         Some(self)
-    }
-}
-
-impl Minimizer for PsoConfig {
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn check(&self) -> Result<()> {
-        WeightOptimizer::validate(self)
-    }
-    fn limits(&self) -> Limits {
-        PsoConfig::limits(self)
-    }
-    fn search_population(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchSummary> {
-        let r = self.search(pop, obj, rng, limits, trace)?;
-        Ok(SearchSummary {
-            generations: r.generations,
-            evaluations: r.evaluations,
-            ..Default::default()
-        })
     }
 }

@@ -1,14 +1,21 @@
-//! Population scope: how a population-based engine (DE, PSO, GA) meets the
-//! particle set, and the one driver all of them share.
+//! Population scope: how a population-based engine (DE, MDE, PSO, GA)
+//! meets the particle set, and the one driver all of them share, both as a
+//! filter stage ([`ScopedOptimizer::run_step`]) and as a plain
+//! [`Minimizer`].
 
 use super::search::{
-    Limits, OneParticleObjective, ParticleSetObjective, PopulationObjective, SearchPopulation,
+    EarlyStop, Limits, OneParticleObjective, ParticleSetObjective, PopulationObjective,
+    SearchPopulation,
 };
-use super::{GenomeProblem, OptimReport, Population, StepContext, WeightUpdate};
+use super::{
+    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
+    WeightUpdate,
+};
 use crate::error::{Error, Result};
 use crate::rng::{Rng, purpose, stream};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Which genomes form a population.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -58,6 +65,100 @@ pub(crate) trait PopulationSearch: Sync {
     ) -> Result<SearchResult<Self::Extra>>;
 }
 
+/// The settings every population optimiser has: where its populations
+/// live, when a search stops and how the weights are set afterwards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RunSettings {
+    pub(crate) scope: Scope,
+    pub(crate) limits: Limits,
+    pub(crate) weight_update: WeightUpdate,
+}
+
+impl RunSettings {
+    /// The settings of a configuration with these fields; no evaluation
+    /// budget (a filter step runs `G_max` generations or stops early).
+    pub(crate) fn new(
+        scope: Scope,
+        g_max: usize,
+        early_stop: Option<EarlyStop>,
+        weight_update: WeightUpdate,
+    ) -> Self {
+        Self {
+            scope,
+            limits: Limits {
+                g_max,
+                max_evaluations: None,
+                early_stop,
+            },
+            weight_update,
+        }
+    }
+}
+
+/// An optimiser configuration run by a [`PopulationSearch`] engine: DE,
+/// MDE, PSO and GA. Its filter step is [`ScopedOptimizer::run_step`] and
+/// its [`Minimizer`] implementation comes from here.
+pub(crate) trait ScopedOptimizer: WeightOptimizer {
+    /// The engine (the configuration itself for PSO and GA).
+    type Engine: PopulationSearch + Clone;
+    /// The engine for one plain minimisation.
+    fn engine(&self) -> Cow<'_, Self::Engine>;
+    /// The engine for a filter step: [`ScopedOptimizer::engine`] unless the
+    /// optimiser carries state across steps (MDE's `filter-steps` phase).
+    fn step_engine(&self) -> Cow<'_, Self::Engine> {
+        self.engine()
+    }
+    /// Scope, limits and weight update.
+    fn settings(&self) -> RunSettings;
+    /// The strategy in use at the end of one search and when it was
+    /// selected, for a [`SearchSummary`]; none by default.
+    fn strategy_report(
+        &self,
+        _extra: &<Self::Engine as PopulationSearch>::Extra,
+    ) -> (Option<String>, Option<usize>) {
+        (None, None)
+    }
+    /// One filter step: [`run_scoped`] with the step engine and the
+    /// settings; the engine's extras come back one per population.
+    fn run_step(
+        &self,
+        problem: &dyn GenomeProblem,
+        pop: Population<'_>,
+        ctx: StepContext,
+    ) -> Result<(OptimReport, Vec<<Self::Engine as PopulationSearch>::Extra>)> {
+        run_scoped(&*self.step_engine(), self.settings(), problem, pop, ctx)
+    }
+}
+
+impl<T: ScopedOptimizer> Minimizer for T {
+    fn population_size(&self) -> usize {
+        self.engine().population_size()
+    }
+    fn check(&self) -> Result<()> {
+        self.validate()
+    }
+    fn limits(&self) -> Limits {
+        self.settings().limits
+    }
+    fn search_population(
+        &self,
+        pop: &mut SearchPopulation,
+        obj: &mut dyn PopulationObjective,
+        rng: &mut Rng,
+        limits: Limits,
+        trace: Option<&mut Vec<f64>>,
+    ) -> Result<SearchSummary> {
+        let r = self.engine().search(pop, obj, rng, limits, trace)?;
+        let (strategy, selected_at) = self.strategy_report(&r.extra);
+        Ok(SearchSummary {
+            generations: r.generations,
+            evaluations: r.evaluations,
+            strategy,
+            selected_at,
+        })
+    }
+}
+
 /// Checks that `pop` has `problem.len()` genomes of `problem.dim()`.
 pub(crate) fn check_shapes(
     problem: &dyn GenomeProblem,
@@ -81,20 +182,25 @@ pub(crate) fn check_shapes(
     Ok((n, d))
 }
 
-/// Runs `engine` over `pop` in `scope`, writes the final genomes back, sets
-/// the weights by `update` and reports. `OptimReport::generations` is the
+/// Runs `engine` over `pop` in `settings.scope` until `settings.limits`,
+/// writes the final genomes back, sets the weights by
+/// `settings.weight_update` (by default from the final fitness, eq. 21) and
+/// reports. `OptimReport::generations` is the
 /// maximum over the populations, `evaluations` their sum (initial
 /// evaluations included). The engine's extras come back one per
 /// population, in particle order.
 pub(crate) fn run_scoped<S: PopulationSearch>(
     engine: &S,
-    scope: Scope,
-    limits: Limits,
-    update: WeightUpdate,
+    settings: RunSettings,
     problem: &dyn GenomeProblem,
     mut pop: Population<'_>,
     ctx: StepContext,
 ) -> Result<(OptimReport, Vec<S::Extra>)> {
+    let RunSettings {
+        scope,
+        limits,
+        weight_update,
+    } = settings;
     let (n, d) = check_shapes(problem, &pop)?;
     let angles: Vec<bool> = (0..d).map(|j| problem.is_angle(j)).collect();
     let mut report = OptimReport::default();
@@ -169,7 +275,7 @@ pub(crate) fn run_scoped<S: PopulationSearch>(
             (sp.fitness, vec![res.extra])
         }
     };
-    update.apply(&mut pop, &finals);
+    weight_update.apply(&mut pop, &finals);
     Ok((report, extras))
 }
 

@@ -290,6 +290,15 @@ pub struct Limits {
     pub early_stop: Option<EarlyStop>,
 }
 
+impl Limits {
+    /// Whether one more generation, costing `cost` evaluations, may run
+    /// after `generations` generations and `evaluations` evaluations.
+    #[inline]
+    pub(crate) fn allow(&self, generations: usize, evaluations: usize, cost: usize) -> bool {
+        generations < self.g_max && self.max_evaluations.is_none_or(|m| evaluations + cost <= m)
+    }
+}
+
 /// Tracks the early-stop rule over generations.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct StopTracker {
@@ -306,9 +315,23 @@ impl StopTracker {
             stale: 0,
         }
     }
+    /// Ends a generation of `pop`: pushes its best objective to `trace`
+    /// (when given) and records it; true when the run should stop.
+    #[inline]
+    pub(crate) fn end_generation(
+        &mut self,
+        pop: &SearchPopulation,
+        trace: Option<&mut Vec<f64>>,
+    ) -> bool {
+        let best = pop.fitness[pop.best()];
+        if let Some(t) = trace {
+            t.push(best);
+        }
+        self.should_stop(best)
+    }
     /// Records the best after a generation; true when the run should stop.
     #[inline]
-    pub(crate) fn should_stop(&mut self, best: f64) -> bool {
+    fn should_stop(&mut self, best: f64) -> bool {
         let Some(r) = self.rule else { return false };
         if self.reference - best > r.tolerance || (self.reference.is_infinite() && best.is_finite())
         {

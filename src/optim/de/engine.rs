@@ -326,20 +326,11 @@ impl<'a> Evolver<'a> {
         let mut stats = RunStats::default();
         let per_generation = self.np * if self.literal { 3 } else { 1 };
         let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while stats.generations < limits.g_max {
-            if let Some(m) = limits.max_evaluations
-                && stats.evaluations + per_generation > m
-            {
-                break;
-            }
+        while limits.allow(stats.generations, stats.evaluations, per_generation) {
             let (_, e) = self.generation(pop, obj, rng);
             stats.generations += 1;
             stats.evaluations += e;
-            let best = pop.fitness[pop.best()];
-            if let Some(t) = trace.as_deref_mut() {
-                t.push(best);
-            }
-            if stop.should_stop(best) {
+            if stop.end_generation(pop, trace.as_deref_mut()) {
                 break;
             }
         }

@@ -2,17 +2,16 @@
 
 use super::selection::{PhaseUnit, SelectionScore, StrategyPlan, StrategyUsage};
 use super::strategy::{Best1, Best1Ldif, DifferenceRanking, MeanHdifLdif};
-use super::{DeSearch, StrategyEntry, engine, validate_run};
+use super::{DeSearch, StrategyEntry, validate_run};
 use crate::error::{Error, Result};
 use crate::optim::param::Param;
-use crate::optim::scope::{PopulationSearch, Scope, run_scoped};
-use crate::optim::search::{EarlyStop, Limits, PopulationObjective, SearchPopulation};
+use crate::optim::scope::{RunSettings, Scope, ScopedOptimizer};
+use crate::optim::search::EarlyStop;
 use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
-    WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
-use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Multi-strategy DE: a set of strategies, each with its own `F`/`CR`
 /// pools; a selection phase in which every strategy is in play and scored,
@@ -129,11 +128,11 @@ impl MdeConfig {
         self
     }
 
-    fn limits(&self) -> Limits {
-        Limits {
-            g_max: self.g_max,
-            max_evaluations: None,
-            early_stop: self.early_stop,
+    fn de_search(&self, plan: StrategyPlan) -> DeSearch {
+        DeSearch {
+            entries: self.strategies.clone(),
+            plan,
+            np: self.np,
         }
     }
 
@@ -170,6 +169,35 @@ fn majority_winner(records: &[StrategyUsage], n: usize) -> Option<(usize, Option
         .find(|r| r.winner == Some(w))
         .and_then(|r| r.selected_at);
     Some((w, at))
+}
+
+/// As a plain minimiser there are no filter steps: the selection phase
+/// counts generations whatever `phase_unit` says.
+impl ScopedOptimizer for MdeConfig {
+    type Engine = DeSearch;
+    fn engine(&self) -> Cow<'_, DeSearch> {
+        Cow::Owned(self.de_search(self.generation_plan()))
+    }
+    /// Unit `filter-steps`: every strategy in play until the run's winner is
+    /// locked, then the winner alone.
+    fn step_engine(&self) -> Cow<'_, DeSearch> {
+        Cow::Owned(self.de_search(match self.phase_unit {
+            PhaseUnit::Generations => self.generation_plan(),
+            PhaseUnit::FilterSteps => {
+                match self.state.accumulated.as_ref().and_then(|a| a.winner) {
+                    Some(w) => StrategyPlan::Fixed(w),
+                    None => StrategyPlan::Uniform,
+                }
+            }
+        }))
+    }
+    fn settings(&self) -> RunSettings {
+        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
+    }
+    fn strategy_report(&self, usage: &StrategyUsage) -> (Option<String>, Option<usize>) {
+        let name = |w: usize| self.strategies[w].strategy.name();
+        (usage.winner.map(name), usage.selected_at)
+    }
 }
 
 #[typetag::serde(name = "mde")]
@@ -215,29 +243,7 @@ impl WeightOptimizer for MdeConfig {
         ctx: StepContext,
     ) -> Result<OptimReport> {
         let n = self.strategies.len();
-        let plan = match self.phase_unit {
-            PhaseUnit::Generations => self.generation_plan(),
-            PhaseUnit::FilterSteps => {
-                match self.state.accumulated.as_ref().and_then(|a| a.winner) {
-                    Some(w) => StrategyPlan::Fixed(w),
-                    None => StrategyPlan::Uniform,
-                }
-            }
-        };
-        let search = DeSearch {
-            entries: self.strategies.clone(),
-            plan,
-            np: self.np,
-        };
-        let (mut report, usages) = run_scoped(
-            &search,
-            self.scope,
-            self.limits(),
-            self.weight_update,
-            problem,
-            pop,
-            ctx,
-        )?;
+        let (mut report, usages) = self.run_step(problem, pop, ctx)?;
         let names = self.names();
         let accumulated = match self.phase_unit {
             PhaseUnit::Generations => {
@@ -283,42 +289,5 @@ impl WeightOptimizer for MdeConfig {
 
     fn as_minimizer(&self) -> Option<&dyn Minimizer> {
         Some(self)
-    }
-}
-
-/// As a plain minimiser there are no filter steps: the selection phase
-/// counts generations whatever `phase_unit` says.
-impl Minimizer for MdeConfig {
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn check(&self) -> Result<()> {
-        WeightOptimizer::validate(self)
-    }
-    fn limits(&self) -> Limits {
-        MdeConfig::limits(self)
-    }
-    fn search_population(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchSummary> {
-        engine::check_population(&self.strategies, pop.np, "np")?;
-        let search = DeSearch {
-            entries: self.strategies.clone(),
-            plan: self.generation_plan(),
-            np: self.np,
-        };
-        let r = search.search(pop, obj, rng, limits, trace)?;
-        let names = self.names();
-        Ok(SearchSummary {
-            generations: r.generations,
-            evaluations: r.evaluations,
-            strategy: r.extra.winner.map(|w| names[w].clone()),
-            selected_at: r.extra.selected_at,
-        })
     }
 }

@@ -26,13 +26,14 @@ pub use selection::{PhaseUnit, SelectionScore, StrategyPlan, StrategyUsage};
 
 use crate::error::{Error, Result};
 use crate::optim::param::Param;
-use crate::optim::scope::{PopulationSearch, Scope, SearchResult, run_scoped};
+use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 use crate::optim::search::{EarlyStop, Limits, PopulationObjective, SearchPopulation};
 use crate::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use strategy::{MutationStrategy, Rand1};
 
 /// A mutation strategy with its own `F` and `CR` (fixed or pools).
@@ -173,17 +174,10 @@ impl DeConfig {
             cr: self.cr.clone(),
         }]
     }
-
-    fn limits(&self) -> Limits {
-        Limits {
-            g_max: self.g_max,
-            max_evaluations: None,
-            early_stop: self.early_stop,
-        }
-    }
 }
 
 /// The engine view of a DE configuration: entries and plan.
+#[derive(Clone)]
 pub(crate) struct DeSearch {
     pub(crate) entries: Vec<StrategyEntry>,
     pub(crate) plan: StrategyPlan,
@@ -216,6 +210,23 @@ impl PopulationSearch for DeSearch {
     }
 }
 
+impl ScopedOptimizer for DeConfig {
+    type Engine = DeSearch;
+    fn engine(&self) -> Cow<'_, DeSearch> {
+        Cow::Owned(DeSearch {
+            entries: self.entries(),
+            plan: StrategyPlan::Fixed(0),
+            np: self.np,
+        })
+    }
+    fn settings(&self) -> RunSettings {
+        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
+    }
+    fn strategy_report(&self, _: &StrategyUsage) -> (Option<String>, Option<usize>) {
+        (Some(self.strategy.name()), None)
+    }
+}
+
 #[typetag::serde(name = "de")]
 impl WeightOptimizer for DeConfig {
     fn name(&self) -> String {
@@ -232,60 +243,14 @@ impl WeightOptimizer for DeConfig {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        let search = DeSearch {
-            entries: self.entries(),
-            plan: StrategyPlan::Fixed(0),
-            np: self.np,
-        };
-        let (mut report, _) = run_scoped(
-            &search,
-            self.scope,
-            self.limits(),
-            self.weight_update,
-            problem,
-            pop,
-            ctx,
-        )?;
+        let (mut report, _) = self.run_step(problem, pop, ctx)?;
         report.strategy = Some(self.strategy.name());
         Ok(report)
     }
     fn clone_box(&self) -> Box<dyn WeightOptimizer> {
         Box::new(self.clone())
     }
-    fn as_minimizer(&self) -> Option<&dyn crate::optim::Minimizer> {
+    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
         Some(self)
-    }
-}
-
-impl crate::optim::Minimizer for DeConfig {
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn check(&self) -> Result<()> {
-        WeightOptimizer::validate(self)
-    }
-    fn limits(&self) -> Limits {
-        DeConfig::limits(self)
-    }
-    fn search_population(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<crate::optim::SearchSummary> {
-        let search = DeSearch {
-            entries: self.entries(),
-            plan: StrategyPlan::Fixed(0),
-            np: self.np,
-        };
-        let r = search.search(pop, obj, rng, limits, trace)?;
-        Ok(crate::optim::SearchSummary {
-            generations: r.generations,
-            evaluations: r.evaluations,
-            strategy: Some(self.strategy.name()),
-            selected_at: None,
-        })
     }
 }
