@@ -173,55 +173,21 @@ impl VehicleModel for Ackermann {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::slam::vehicle::assert_jacobians_match_central_differences;
     use approx::assert_relative_eq;
-    use nalgebra::Vector3;
-
-    fn diff(a: &Pose, b: &Pose) -> Vector3<f64> {
-        let mut d = a - b;
-        d.z = wrap_angle(d.z);
-        d
-    }
 
     #[test]
     fn jacobians_match_central_differences() {
-        let car = Ackermann::victoria_park();
-        let dt = 0.025;
-        let h = 1e-6;
-        for &(x, y, phi, v, g) in &[
-            (1.0, -2.0, 0.3, 3.0, 0.2),
-            (-50.0, 30.0, 3.1, 6.0, -0.55),
-            (0.0, 0.0, -2.9, 0.5, 0.5),
-            (10.0, 5.0, 1.6, -0.1, 0.0),
-        ] {
-            let p = Pose::new(x, y, phi);
-            let u = Control { v, g };
-            let (gv, gu) = car.jacobians(&p, &u, dt);
-            for j in 0..3 {
-                let mut e = Pose::zeros();
-                e[j] = h;
-                let d = diff(
-                    &car.predict(&(p + e), &u, dt),
-                    &car.predict(&(p - e), &u, dt),
-                ) / (2.0 * h);
-                for i in 0..3 {
-                    assert_relative_eq!(gv[(i, j)], d[i], epsilon = 1e-8);
-                }
-            }
-            for j in 0..2 {
-                let (mut up, mut um) = (u, u);
-                if j == 0 {
-                    up.v += h;
-                    um.v -= h;
-                } else {
-                    up.g += h;
-                    um.g -= h;
-                }
-                let d = diff(&car.predict(&p, &up, dt), &car.predict(&p, &um, dt)) / (2.0 * h);
-                for i in 0..3 {
-                    assert_relative_eq!(gu[(i, j)], d[i], epsilon = 1e-8);
-                }
-            }
-        }
+        assert_jacobians_match_central_differences(
+            &Ackermann::victoria_park(),
+            0.025,
+            &[
+                (1.0, -2.0, 0.3, 3.0, 0.2),
+                (-50.0, 30.0, 3.1, 6.0, -0.55),
+                (0.0, 0.0, -2.9, 0.5, 0.5),
+                (10.0, 5.0, 1.6, -0.1, 0.0),
+            ],
+        );
     }
 
     #[test]

@@ -97,56 +97,70 @@ impl VehicleModel for Bicycle {
     }
 }
 
+/// Test helper: asserts that `model`'s Jacobians match central differences
+/// of its `predict` (step `1e-6`, heading differences wrapped, to `1e-8`) at
+/// every `(x, y, φ, v, g)` of `cases`, for a step of `dt` seconds.
+#[cfg(test)]
+pub(crate) fn assert_jacobians_match_central_differences(
+    model: &dyn VehicleModel,
+    dt: f64,
+    cases: &[(f64, f64, f64, f64, f64)],
+) {
+    use approx::assert_relative_eq;
+    let diff = |a: &Pose, b: &Pose| -> Vector3<f64> {
+        let mut d = a - b;
+        d.z = wrap_angle(d.z);
+        d
+    };
+    let h = 1e-6;
+    for &(x, y, phi, v, g) in cases {
+        let p = Pose::new(x, y, phi);
+        let u = Control { v, g };
+        let (gv, gu) = model.jacobians(&p, &u, dt);
+        for j in 0..3 {
+            let mut e = Pose::zeros();
+            e[j] = h;
+            let d = diff(
+                &model.predict(&(p + e), &u, dt),
+                &model.predict(&(p - e), &u, dt),
+            ) / (2.0 * h);
+            for i in 0..3 {
+                assert_relative_eq!(gv[(i, j)], d[i], epsilon = 1e-8);
+            }
+        }
+        for j in 0..2 {
+            let (mut up, mut um) = (u, u);
+            if j == 0 {
+                up.v += h;
+                um.v -= h;
+            } else {
+                up.g += h;
+                um.g -= h;
+            }
+            let d = diff(&model.predict(&p, &up, dt), &model.predict(&p, &um, dt)) / (2.0 * h);
+            for i in 0..3 {
+                assert_relative_eq!(gu[(i, j)], d[i], epsilon = 1e-8);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    fn diff(a: &Pose, b: &Pose) -> Vector3<f64> {
-        let mut d = a - b;
-        d.z = wrap_angle(d.z);
-        d
-    }
-
     #[test]
     fn jacobians_match_central_differences() {
-        let car = Bicycle::new(4.0).unwrap();
-        let dt = 0.05;
-        let h = 1e-6;
-        for &(x, y, phi, v, g) in &[
-            (1.0, -2.0, 0.3, 1.0, 0.2),
-            (-5.0, 3.0, 3.0, 3.0, -0.5),
-            (0.0, 0.0, -2.9, 0.5, 0.52),
-        ] {
-            let p = Pose::new(x, y, phi);
-            let u = Control { v, g };
-            let (gv, gu) = car.jacobians(&p, &u, dt);
-            for j in 0..3 {
-                let mut e = Pose::zeros();
-                e[j] = h;
-                let d = diff(
-                    &car.predict(&(p + e), &u, dt),
-                    &car.predict(&(p - e), &u, dt),
-                ) / (2.0 * h);
-                for i in 0..3 {
-                    assert_relative_eq!(gv[(i, j)], d[i], epsilon = 1e-8);
-                }
-            }
-            for j in 0..2 {
-                let (mut up, mut um) = (u, u);
-                if j == 0 {
-                    up.v += h;
-                    um.v -= h;
-                } else {
-                    up.g += h;
-                    um.g -= h;
-                }
-                let d = diff(&car.predict(&p, &up, dt), &car.predict(&p, &um, dt)) / (2.0 * h);
-                for i in 0..3 {
-                    assert_relative_eq!(gu[(i, j)], d[i], epsilon = 1e-8);
-                }
-            }
-        }
+        assert_jacobians_match_central_differences(
+            &Bicycle::new(4.0).unwrap(),
+            0.05,
+            &[
+                (1.0, -2.0, 0.3, 1.0, 0.2),
+                (-5.0, 3.0, 3.0, 3.0, -0.5),
+                (0.0, 0.0, -2.9, 0.5, 0.52),
+            ],
+        );
     }
 
     #[test]
