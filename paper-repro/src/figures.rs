@@ -17,6 +17,7 @@ use crate::record::{MapData, RunRecord, Series, write_text};
 use crate::stats::Summary;
 use metapf::{Error, Result};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::Path;
@@ -53,12 +54,79 @@ type PanelLine = (String, usize, [Vec<(f64, f64)>; 2]);
 /// the robot RMSE at each particle count.
 pub type SweepLine<'a> = (&'a str, usize, Vec<(usize, Summary)>);
 
+/// A drawing area of an SVG figure.
+type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
+
+/// A panel with real axes.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
 fn err<E: std::fmt::Display>(what: &str, e: E) -> Error {
     Error::file(what.to_string(), format!("cannot draw the figure: {e}"))
+}
+
+/// An SVG figure of `size` pixels on white, its content drawn by `draw`;
+/// errors name `what`.
+fn svg(what: &str, size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(what, e))?;
+        draw(&root)?;
+        root.present().map_err(|e| err(what, e))?;
+    }
+    Ok(s)
+}
+
+/// A panel on `area` in the figures' style: `caption` above, axes
+/// `x` × `y` with a light mesh and the descriptions `desc = (x, y)`;
+/// `y_labels` is the width of the y tick-label area (px).
+fn panel<'a, 'b>(
+    area: &'a Area<'b>,
+    caption: &str,
+    (x, y): (Range<f64>, Range<f64>),
+    y_labels: u32,
+    desc: (&str, &str),
+) -> Result<Chart<'a, 'b>> {
+    let e = |e| err(caption, e);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", CAPTION))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(y_labels)
+        .build_cartesian_2d(x, y)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .label_style(("sans-serif", TICKS))
+        .axis_desc_style(("sans-serif", AXIS))
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .draw()
+        .map_err(e)?;
+    Ok(chart)
+}
+
+/// Draws the legend of `chart`'s labelled series in its upper right corner;
+/// errors name `what`.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, what: &str) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", LEGEND))
+        .draw()
+        .map_err(|e| err(what, e))
+}
+
+/// The legend key of a line: a 20 px stroke in `style`.
+fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)
 }
 
 /// Writes every figure the experiment asks for into `dir`.
@@ -163,7 +231,7 @@ fn xy(p: &[f64; 2]) -> (f64, f64) {
 /// Draws a map panel: true landmarks, optional waypoints, true path and
 /// optional estimate.
 fn map_panel(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    area: &Area<'_>,
     caption: &str,
     map: &MapData,
     truth: &[[f64; 2]],
@@ -194,27 +262,12 @@ fn map_panel(
         (h as f64 - 85.0).max(50.0),
     );
     let yr = y.start..y.start + (yr0.end - yr0.start);
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", CAPTION))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(xr, yr)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .label_style(("sans-serif", TICKS))
-        .axis_desc_style(("sans-serif", AXIS))
-        .light_line_style(RGBColor(238, 238, 238))
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .draw()
-        .map_err(e)?;
+    let mut chart = panel(area, caption, (xr, yr), 55, ("x [m]", "y [m]"))?;
     chart
         .draw_series(LineSeries::new(truth.iter().map(xy), TRUTH.stroke_width(2)))
         .map_err(e)?
         .label("true path")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], TRUTH.stroke_width(2)));
+        .legend(line_key(TRUTH.stroke_width(2)));
     chart
         .draw_series(
             map.landmarks
@@ -244,9 +297,7 @@ fn map_panel(
                 ))
                 .map_err(e)?
                 .label("estimated path")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], ESTIMATE.stroke_width(1))
-                });
+                .legend(line_key(ESTIMATE.stroke_width(1)));
             chart
                 .draw_series(
                     lms.iter()
@@ -269,44 +320,27 @@ fn map_panel(
             .label("start")
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, TRUTH.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", LEGEND))
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    legend(&mut chart, caption)
 }
 
 /// Fig. 1: the map (landmarks, waypoints) and the true path.
 pub fn fig1_map(map: &MapData, truth: &[[f64; 2]]) -> Result<String> {
-    let mut s = String::new();
-    {
-        let root = SVGBackend::with_string(&mut s, (800, 700)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err("fig1", e))?;
+    svg("fig1", (800, 700), |root| {
         let caption = format!(
             "Fig. 1: map ({} landmarks, {} waypoints) and true path",
             map.landmarks.len(),
             map.waypoints.len()
         );
-        map_panel(&root, &caption, map, truth, None)?;
-        root.present().map_err(|e| err("fig1", e))?;
-    }
-    Ok(s)
+        map_panel(root, &caption, map, truth, None)
+    })
 }
 
 /// Fig. 2: estimated vs true path and landmarks, one panel per algorithm.
 pub fn fig2_paths(map: &MapData, runs: &[(&str, &Series)], particles: usize) -> Result<String> {
-    let mut s = String::new();
-    {
-        let n = runs.len().max(1);
-        let cols = n.min(3);
-        let rows = n.div_ceil(cols);
-        let root = SVGBackend::with_string(&mut s, (560 * cols as u32, 520 * rows as u32))
-            .into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err("fig2", e))?;
+    let n = runs.len().max(1);
+    let cols = n.min(3);
+    let rows = n.div_ceil(cols);
+    svg("fig2", (560 * cols as u32, 520 * rows as u32), |root| {
         for (area, (name, ser)) in root.split_evenly((rows, cols)).iter().zip(runs) {
             let caption = format!("{name} ({particles} particles, run {})", ser.run);
             map_panel(
@@ -317,9 +351,8 @@ pub fn fig2_paths(map: &MapData, runs: &[(&str, &Series)], particles: usize) -> 
                 Some((&ser.estimate, &ser.landmarks)),
             )?;
         }
-        root.present().map_err(|e| err("fig2", e))?;
-    }
-    Ok(s)
+        Ok(())
+    })
 }
 
 /// Two stacked panels with one line (and optionally markers) per algorithm.
@@ -332,10 +365,7 @@ fn two_panels(
 ) -> Result<String> {
     // time axes start at 0 and end at the last sample; index axes get padding
     let pad_x = markers;
-    let mut s = String::new();
-    {
-        let root = SVGBackend::with_string(&mut s, (900, 800)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(title, e))?;
+    svg(title, (900, 800), |root| {
         let (top, bottom) = root.split_vertically(400);
         for (axis, (area, (caption, y_desc))) in [top, bottom].iter().zip(panels).enumerate() {
             let e = |e| err(caption, e);
@@ -351,22 +381,7 @@ fn two_panels(
                 .flat_map(|l| l.2[axis].iter().map(|p| p.1))
                 .fold(0.0f64, f64::max);
             let yr = 0.0..(ymax * 1.08).max(1e-3);
-            let mut chart = ChartBuilder::on(area)
-                .caption(caption, ("sans-serif", CAPTION))
-                .margin(10)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(xr, yr)
-                .map_err(e)?;
-            chart
-                .configure_mesh()
-                .label_style(("sans-serif", TICKS))
-                .axis_desc_style(("sans-serif", AXIS))
-                .light_line_style(RGBColor(238, 238, 238))
-                .x_desc(x_desc)
-                .y_desc(y_desc)
-                .draw()
-                .map_err(e)?;
+            let mut chart = panel(area, caption, (xr, yr), 60, (x_desc, y_desc))?;
             for (name, c, pts) in lines {
                 let col = colour(*c);
                 chart
@@ -376,27 +391,64 @@ fn two_panels(
                     ))
                     .map_err(e)?
                     .label(name.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
-                    });
+                    .legend(line_key(col.stroke_width(2)));
                 if markers {
                     chart
                         .draw_series(pts[axis].iter().map(|&p| Circle::new(p, 3, col.filled())))
                         .map_err(e)?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", LEGEND))
-                .draw()
-                .map_err(e)?;
+            legend(&mut chart, caption)?;
         }
-        root.present().map_err(|e| err(title, e))?;
-    }
-    Ok(s)
+        Ok(())
+    })
+}
+
+/// What a two-panel error figure (Fig. 3, Fig. 4) shows.
+struct ErrorFigure<'a> {
+    /// Names the figure in errors.
+    title: &'a str,
+    /// The x-axis description.
+    x_desc: &'a str,
+    /// The error shown, for the captions ("robot position error").
+    what: &'a str,
+    /// Markers on the lines (and padding on the x axis).
+    markers: bool,
+}
+
+/// An error figure: X in the upper, Y in the lower panel, one line per run
+/// of `runs` in its colour of `colours`; `points(series, k)` gives the
+/// points of axis `k` (0: X, 1: Y).
+fn error_figure(
+    fig: ErrorFigure<'_>,
+    runs: &[(&str, &Series)],
+    colours: &[usize],
+    particles: usize,
+    points: impl Fn(&Series, usize) -> Vec<(f64, f64)>,
+) -> Result<String> {
+    let lines: Vec<_> = runs
+        .iter()
+        .zip(colours)
+        .map(|((name, s), &c)| (name.to_string(), c, [points(s, 0), points(s, 1)]))
+        .collect();
+    let run = runs.first().map(|r| r.1.run).unwrap_or(0);
+    let what = fig.what;
+    two_panels(
+        fig.title,
+        fig.x_desc,
+        [
+            (
+                &format!("(a) {what} in X ({particles} particles, run {run})"),
+                "|e_x| [m]",
+            ),
+            (
+                &format!("(b) {what} in Y ({particles} particles, run {run})"),
+                "|e_y| [m]",
+            ),
+        ],
+        &lines,
+        fig.markers,
+    )
 }
 
 /// Fig. 3: robot PE in X and in Y over time, one line per algorithm.
@@ -405,36 +457,15 @@ pub fn fig3_robot_pe(
     colours: &[usize],
     particles: usize,
 ) -> Result<String> {
-    let lines: Vec<_> = runs
-        .iter()
-        .zip(colours)
-        .map(|((name, s), &c)| {
-            let ax = |k: usize| {
-                s.t.iter()
-                    .zip(&s.pe)
-                    .map(|(&t, e)| (t, e[k]))
-                    .collect::<Vec<_>>()
-            };
-            (name.to_string(), c, [ax(0), ax(1)])
-        })
-        .collect();
-    let run = runs.first().map(|r| r.1.run).unwrap_or(0);
-    two_panels(
-        "fig3",
-        "time [s]",
-        [
-            (
-                &format!("(a) robot position error in X ({particles} particles, run {run})"),
-                "|e_x| [m]",
-            ),
-            (
-                &format!("(b) robot position error in Y ({particles} particles, run {run})"),
-                "|e_y| [m]",
-            ),
-        ],
-        &lines,
-        false,
-    )
+    let fig = ErrorFigure {
+        title: "fig3",
+        x_desc: "time [s]",
+        what: "robot position error",
+        markers: false,
+    };
+    error_figure(fig, runs, colours, particles, |s, k| {
+        s.t.iter().zip(&s.pe).map(|(&t, e)| (t, e[k])).collect()
+    })
 }
 
 /// Fig. 4: landmark PE in X and in Y per landmark (observed landmarks only).
@@ -443,45 +474,24 @@ pub fn fig4_landmark_pe(
     colours: &[usize],
     particles: usize,
 ) -> Result<String> {
-    let lines: Vec<_> = runs
-        .iter()
-        .zip(colours)
-        .map(|((name, s), &c)| {
-            let ax = |k: usize| {
-                s.landmark_pe
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, e)| e.map(|e| ((i + 1) as f64, e[k])))
-                    .collect::<Vec<_>>()
-            };
-            (name.to_string(), c, [ax(0), ax(1)])
-        })
-        .collect();
-    let run = runs.first().map(|r| r.1.run).unwrap_or(0);
-    two_panels(
-        "fig4",
-        "landmark number",
-        [
-            (
-                &format!("(a) landmark position error in X ({particles} particles, run {run})"),
-                "|e_x| [m]",
-            ),
-            (
-                &format!("(b) landmark position error in Y ({particles} particles, run {run})"),
-                "|e_y| [m]",
-            ),
-        ],
-        &lines,
-        true,
-    )
+    let fig = ErrorFigure {
+        title: "fig4",
+        x_desc: "landmark number",
+        what: "landmark position error",
+        markers: true,
+    };
+    error_figure(fig, runs, colours, particles, |s, k| {
+        s.landmark_pe
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| e.map(|e| ((i + 1) as f64, e[k])))
+            .collect()
+    })
 }
 
 /// Fig. 5: mean robot RMSE vs particle count with 95 % CI bars.
 pub fn fig5_rmse_vs_particles(lines: &[SweepLine<'_>], runs: usize) -> Result<String> {
-    let mut s = String::new();
-    {
-        let root = SVGBackend::with_string(&mut s, (900, 560)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err("fig5", e))?;
+    svg("fig5", (900, 560), |root| {
         let e = |e| err("fig5", e);
         let pmax = lines
             .iter()
@@ -494,22 +504,13 @@ pub fn fig5_rmse_vs_particles(lines: &[SweepLine<'_>], runs: usize) -> Result<St
             .fold(0.0f64, f64::max);
         let caption =
             format!("Fig. 5: robot RMSE vs number of particles (mean of {runs} runs, 95 % CI)");
-        let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", CAPTION))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..pmax * 1.05, 0.0..(ymax * 1.1).max(1e-3))
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .label_style(("sans-serif", TICKS))
-            .axis_desc_style(("sans-serif", AXIS))
-            .light_line_style(RGBColor(238, 238, 238))
-            .x_desc("number of particles")
-            .y_desc("robot RMSE [m]")
-            .draw()
-            .map_err(e)?;
+        let mut chart = panel(
+            root,
+            &caption,
+            (0.0..pmax * 1.05, 0.0..(ymax * 1.1).max(1e-3)),
+            60,
+            ("number of particles", "robot RMSE [m]"),
+        )?;
         let n = lines.len() as f64;
         for (i, (name, c, pts)) in lines.iter().enumerate() {
             let col = colour(*c);
@@ -520,9 +521,7 @@ pub fn fig5_rmse_vs_particles(lines: &[SweepLine<'_>], runs: usize) -> Result<St
                 .draw_series(LineSeries::new(xy.iter().copied(), col.stroke_width(2)))
                 .map_err(e)?
                 .label(*name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
-                });
+                .legend(line_key(col.stroke_width(2)));
             chart
                 .draw_series(xy.iter().map(|&p| Circle::new(p, 4, col.filled())))
                 .map_err(e)?;
@@ -534,17 +533,8 @@ pub fn fig5_rmse_vs_particles(lines: &[SweepLine<'_>], runs: usize) -> Result<St
             });
             chart.draw_series(bars).map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", LEGEND))
-            .draw()
-            .map_err(e)?;
-        root.present().map_err(e)?;
-    }
-    Ok(s)
+        legend(&mut chart, "fig5")
+    })
 }
 
 #[cfg(test)]
