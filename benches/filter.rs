@@ -10,11 +10,8 @@ mod common {
     pub mod cpu_time;
 }
 
-use common::cpu_time::CpuTime;
 use criterion::measurement::Measurement;
-use criterion::{
-    BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
-};
+use criterion::{BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput};
 use metapf::filter::FilterBuilder;
 use metapf::model::library::LinearGaussian;
 use metapf::rng::{purpose, stream};
@@ -60,18 +57,4 @@ fn bootstrap_linear_gaussian<W: Measurement>(c: &mut Criterion<W>, name: &str) {
     group.finish();
 }
 
-fn wall(c: &mut Criterion) {
-    bootstrap_linear_gaussian(c, "bootstrap_lg_1thread");
-}
-
-fn cpu(c: &mut Criterion<CpuTime>) {
-    bootstrap_linear_gaussian(c, "cpu/bootstrap_lg_1thread");
-}
-
-criterion_group!(wall_clock, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(CpuTime);
-    targets = cpu
-}
-criterion_main!(wall_clock, cpu_time);
+common::cpu_time::wall_and_cpu_main!(bootstrap_linear_gaussian, "bootstrap_lg_1thread");

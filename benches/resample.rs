@@ -8,9 +8,8 @@ mod common {
     pub mod cpu_time;
 }
 
-use common::cpu_time::CpuTime;
 use criterion::measurement::Measurement;
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput};
 use metapf::resample::{Resampler, ResamplerKind};
 use metapf::rng::{purpose, stream};
 use rand::RngExt;
@@ -39,18 +38,4 @@ fn resamplers<W: Measurement>(c: &mut Criterion<W>, name: &str) {
     group.finish();
 }
 
-fn wall(c: &mut Criterion) {
-    resamplers(c, "resample_10k");
-}
-
-fn cpu(c: &mut Criterion<CpuTime>) {
-    resamplers(c, "cpu/resample_10k");
-}
-
-criterion_group!(wall_clock, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(CpuTime);
-    targets = cpu
-}
-criterion_main!(wall_clock, cpu_time);
+common::cpu_time::wall_and_cpu_main!(resamplers, "resample_10k");

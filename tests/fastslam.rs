@@ -2,35 +2,21 @@
 //! equivalence, landmark initialisation, thread-count independence, the
 //! optimiser hook, errors, and numerical health.
 
+mod slam_common;
+
 use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
 use metapf::slam::fastslam::feature::{init_landmark, is_pd2, update_landmark};
 use metapf::slam::fastslam::{FastSlam, Version};
 use metapf::slam::log::{Event, Measurement, SlamLog};
-use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::sim::SimConfig;
 use metapf::slam::store::{Landmark, LandmarkStore, TreeStore};
 use metapf::slam::vehicle::{Bicycle, Pose};
 use metapf::{Error, Result};
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
+use slam_common::{cfg, truncated};
 use std::sync::Arc;
-
-/// The first `events` events of run `seed` of the paper preset (built-in map).
-fn paper_log(seed: u64, events: usize) -> SlamLog {
-    let mut log = simulate(&Map::builtin(), &SimConfig::paper(), seed).unwrap();
-    log.events.truncate(events);
-    log.truth.retain(|f| f.after_event < events);
-    log
-}
-
-fn cfg(particles: usize, seed: u64) -> SlamConfig {
-    SlamConfig {
-        particles,
-        seed,
-        ..SlamConfig::default()
-    }
-}
 
 /// A result with its timing removed (the only field allowed to differ), as
 /// JSON: shortest round-trip floats, so equal strings mean bit-identical
@@ -47,10 +33,7 @@ fn noise_free_estimates_equal_the_truth() {
         sensor_noise: false,
         ..SimConfig::paper()
     };
-    let mut log = simulate(&Map::builtin(), &sim, 3).unwrap();
-    let events = 3000;
-    log.events.truncate(events);
-    log.truth.retain(|f| f.after_event < events);
+    let mut log = truncated(&sim, 3, 3000);
     // The filter assumes (almost) no noise: Q = 0, a tiny R floor so that the
     // innovation covariances stay invertible.
     log.q = Matrix2::zeros();
@@ -115,7 +98,7 @@ fn snapshot(f: &FastSlam<TreeStore>) -> Vec<(Pose, Vec<(usize, Landmark)>)> {
 
 #[test]
 fn after_resampling_each_particle_updates_only_its_own_map() {
-    let log = paper_log(5, 4000);
+    let log = truncated(&SimConfig::paper(), 5, 4000);
     // FastSLAM 1.0 (the pose does not move at an observation) resampling at
     // every epoch with unequal weights, so duplicates share their maps.
     let c = SlamConfig {
@@ -173,7 +156,7 @@ fn after_resampling_each_particle_updates_only_its_own_map() {
 
 #[test]
 fn tree_and_flat_stores_give_identical_results() {
-    let log = paper_log(2, 1500);
+    let log = truncated(&SimConfig::paper(), 2, 1500);
     for alg in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
         let tree = run(
             &alg,
@@ -270,7 +253,7 @@ fn results_do_not_depend_on_the_thread_count() {
         ),
     ];
     for (events, alg, c) in &cases {
-        let log = paper_log(6, *events);
+        let log = truncated(&SimConfig::paper(), 6, *events);
         let with = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -354,7 +337,7 @@ impl WeightOptimizer for Nudge {
 
 #[test]
 fn the_optimiser_stage_moves_poses_and_reports_generations() {
-    let log = paper_log(8, 1000);
+    let log = truncated(&SimConfig::paper(), 8, 1000);
     let c = SlamConfig {
         optimizer: Some(Box::new(Nudge { step: 1e-3 })),
         ..cfg(10, 1)
@@ -379,7 +362,7 @@ fn the_optimiser_stage_moves_poses_and_reports_generations() {
 
 #[test]
 fn de_fastslam_runs_and_reports_generations() {
-    let log = paper_log(9, 800);
+    let log = truncated(&SimConfig::paper(), 9, 800);
     let mut de = metapf::optim::presets::de_fastslam();
     de.g_max = 5;
     let c = SlamConfig {
@@ -395,7 +378,7 @@ fn de_fastslam_runs_and_reports_generations() {
 
 #[test]
 fn bad_input_gives_clear_errors() {
-    let mut log = paper_log(1, 200);
+    let mut log = truncated(&SimConfig::paper(), 1, 200);
     match run(&Algorithm::FastSlam2, &log, &cfg(0, 0)) {
         Err(Error::InvalidConfig { field, .. }) => assert_eq!(field, "particles"),
         other => panic!("{other:?}"),
@@ -418,7 +401,7 @@ fn bad_input_gives_clear_errors() {
         assert!(e.to_string().contains(&format!("event {k}")), "{e}");
     }
     // Known association needs ids.
-    let mut log = paper_log(1, 200);
+    let mut log = truncated(&SimConfig::paper(), 1, 200);
     if let Event::Observe { z } = &mut log.events[k] {
         z[0].id = None;
     }
@@ -429,7 +412,7 @@ fn bad_input_gives_clear_errors() {
 #[test]
 fn no_nan_and_no_non_pd_covariance_over_30_seeds() {
     for seed in 0..30 {
-        let log = paper_log(100 + seed, 400);
+        let log = truncated(&SimConfig::paper(), 100 + seed, 400);
         let alg = if seed % 2 == 0 {
             Version::Two
         } else {
@@ -515,7 +498,12 @@ fn configs_and_results_round_trip_through_serde() {
     let back: SlamConfig = serde_json::from_str(&serde_json::to_string(&with).unwrap()).unwrap();
     assert_eq!(back.optimizer.unwrap().name(), "DE/rand/1");
     // A result is one JSON line.
-    let r = run(&Algorithm::FastSlam2, &paper_log(1, 300), &cfg(4, 1)).unwrap();
+    let r = run(
+        &Algorithm::FastSlam2,
+        &truncated(&SimConfig::paper(), 1, 300),
+        &cfg(4, 1),
+    )
+    .unwrap();
     let line = serde_json::to_string(&r).unwrap();
     assert!(!line.contains('\n') && line.contains("\"algorithm\":\"fastslam2\""));
     let back: RunResult = serde_json::from_str(&line).unwrap();

@@ -2,28 +2,16 @@
 //! FastSLAM 2.0's proposal against FastSLAM 1.0's, unknown data association
 //! and its tentative-landmark pruning.
 
+mod slam_common;
+
 use metapf::rng::{purpose, stream};
 use metapf::slam::log::{Event, Measurement, SlamLog};
 use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, Association, SlamConfig, run};
 use metapf::slam::sim::{SimConfig, simulate};
 use rand::RngExt;
+use slam_common::{cfg, truncated};
 use std::collections::BTreeSet;
-
-fn truncated(sim: &SimConfig, seed: u64, events: usize) -> SlamLog {
-    let mut log = simulate(&Map::builtin(), sim, seed).unwrap();
-    log.events.truncate(events);
-    log.truth.retain(|f| f.after_event < events);
-    log
-}
-
-fn cfg(particles: usize, seed: u64) -> SlamConfig {
-    SlamConfig {
-        particles,
-        seed,
-        ..SlamConfig::default()
-    }
-}
 
 /// The paper preset with poor odometry next to the sensor: σV = 1 m/s,
 /// σG = 10°, scans every 0.4 s.

@@ -79,3 +79,28 @@ impl Measurement for CpuTime {
         &NsFormatter
     }
 }
+
+/// Defines the bench's `main`: `$bench(c, $name)` on the wall clock, then
+/// `$bench(c, "cpu/" + $name)` on process CPU time ([`CpuTime`]), where
+/// `$bench` is generic over criterion's `Measurement`.
+macro_rules! wall_and_cpu_main {
+    ($bench:ident, $name:literal) => {
+        fn wall(c: &mut criterion::Criterion) {
+            $bench(c, $name);
+        }
+
+        fn cpu(c: &mut criterion::Criterion<$crate::common::cpu_time::CpuTime>) {
+            $bench(c, concat!("cpu/", $name));
+        }
+
+        criterion::criterion_group!(wall_clock, wall);
+        criterion::criterion_group! {
+            name = cpu_time;
+            config = criterion::Criterion::default()
+                .with_measurement($crate::common::cpu_time::CpuTime);
+            targets = cpu
+        }
+        criterion::criterion_main!(wall_clock, cpu_time);
+    };
+}
+pub(crate) use wall_and_cpu_main;
