@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::optim::de::validate_run;
 use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 use crate::optim::search::{
-    EarlyStop, Limits, PopulationObjective, SearchPopulation, StopTracker, clamp_or_wrap, diff,
+    EarlyStop, Limits, PopulationObjective, SearchPopulation, clamp_or_wrap, diff, run_generations,
     sanitize,
 };
 use crate::optim::{
@@ -146,7 +146,7 @@ impl PopulationSearch for GaConfig {
         obj: &mut O,
         rng: &mut Rng,
         limits: Limits,
-        mut trace: Option<&mut Vec<f64>>,
+        trace: Option<&mut Vec<f64>>,
     ) -> Result<SearchResult<()>> {
         self.check_np(pop.np, "np")?;
         let (np, d) = (pop.np, pop.d);
@@ -155,9 +155,7 @@ impl PopulationSearch for GaConfig {
         let mut fnext = vec![0.0; np];
         let mut order: Vec<usize> = (0..np).collect();
         let mut elite = vec![false; np];
-        let (mut generations, mut evaluations) = (0, 0);
-        let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while limits.allow(generations, evaluations, np) {
+        let (generations, evaluations) = run_generations(pop, limits, np, trace, |pop| {
             for (k, o) in order.iter_mut().enumerate() {
                 *o = k;
             }
@@ -210,14 +208,10 @@ impl PopulationSearch for GaConfig {
             }
             obj.evaluate_rows(&next, d, &mut fnext);
             sanitize(&mut fnext);
-            evaluations += np;
-            generations += 1;
             std::mem::swap(&mut pop.genomes, &mut next);
             std::mem::swap(&mut pop.fitness, &mut fnext);
-            if stop.end_generation(pop, trace.as_deref_mut()) {
-                break;
-            }
-        }
+            np
+        });
         Ok(SearchResult {
             generations,
             evaluations,

@@ -18,7 +18,7 @@ use crate::num::wrap_angle;
 use crate::optim::de::validate_run;
 use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 use crate::optim::search::{
-    EarlyStop, Limits, PopulationObjective, SearchPopulation, StopTracker, diff, sanitize,
+    EarlyStop, Limits, PopulationObjective, SearchPopulation, diff, run_generations, sanitize,
 };
 use crate::optim::{
     GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
@@ -113,16 +113,14 @@ impl PopulationSearch for PsoConfig {
         obj: &mut O,
         rng: &mut Rng,
         limits: Limits,
-        mut trace: Option<&mut Vec<f64>>,
+        trace: Option<&mut Vec<f64>>,
     ) -> Result<SearchResult<()>> {
         let (np, d) = (pop.np, pop.d);
         // pop.genomes / pop.fitness hold the personal bests p_i
         let mut x = pop.genomes.clone();
         let mut v = vec![0.0; np * d];
         let mut fx = vec![0.0; np];
-        let (mut generations, mut evaluations) = (0, 0);
-        let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while limits.allow(generations, evaluations, np) {
+        let (generations, evaluations) = run_generations(pop, limits, np, trace, |pop| {
             let g = pop.best();
             for i in 0..np {
                 let (lo, hi) = pop.bounds(i);
@@ -148,18 +146,14 @@ impl PopulationSearch for PsoConfig {
             }
             obj.evaluate_rows(&x, d, &mut fx);
             sanitize(&mut fx);
-            evaluations += np;
-            generations += 1;
             for i in 0..np {
                 if fx[i] <= pop.fitness[i] {
                     pop.fitness[i] = fx[i];
                     pop.genomes[i * d..(i + 1) * d].copy_from_slice(&x[i * d..(i + 1) * d]);
                 }
             }
-            if stop.end_generation(pop, trace.as_deref_mut()) {
-                break;
-            }
-        }
+            np
+        });
         Ok(SearchResult {
             generations,
             evaluations,

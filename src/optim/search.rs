@@ -290,25 +290,50 @@ pub struct Limits {
     pub early_stop: Option<EarlyStop>,
 }
 
+/// The generation loop of every engine (DE, PSO, GA): runs `generation`
+/// (one generation on `pop`, returning the evaluations it spent) while
+/// `limits` allow another generation of `cost` evaluations; after each, the
+/// best objective goes to `trace` (when given) and the early stop is
+/// checked. Returns the generations and evaluations spent.
+#[inline]
+pub(crate) fn run_generations(
+    pop: &mut SearchPopulation,
+    limits: Limits,
+    cost: usize,
+    mut trace: Option<&mut Vec<f64>>,
+    mut generation: impl FnMut(&mut SearchPopulation) -> usize,
+) -> (usize, usize) {
+    let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
+    let (mut generations, mut evaluations) = (0, 0);
+    while limits.allow(generations, evaluations, cost) {
+        evaluations += generation(pop);
+        generations += 1;
+        if stop.end_generation(pop, trace.as_deref_mut()) {
+            break;
+        }
+    }
+    (generations, evaluations)
+}
+
 impl Limits {
     /// Whether one more generation, costing `cost` evaluations, may run
     /// after `generations` generations and `evaluations` evaluations.
     #[inline]
-    pub(crate) fn allow(&self, generations: usize, evaluations: usize, cost: usize) -> bool {
+    fn allow(&self, generations: usize, evaluations: usize, cost: usize) -> bool {
         generations < self.g_max && self.max_evaluations.is_none_or(|m| evaluations + cost <= m)
     }
 }
 
 /// Tracks the early-stop rule over generations.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct StopTracker {
+struct StopTracker {
     rule: Option<EarlyStop>,
     reference: f64,
     stale: usize,
 }
 
 impl StopTracker {
-    pub(crate) fn new(rule: Option<EarlyStop>, best: f64) -> Self {
+    fn new(rule: Option<EarlyStop>, best: f64) -> Self {
         Self {
             rule,
             reference: best,
@@ -318,11 +343,7 @@ impl StopTracker {
     /// Ends a generation of `pop`: pushes its best objective to `trace`
     /// (when given) and records it; true when the run should stop.
     #[inline]
-    pub(crate) fn end_generation(
-        &mut self,
-        pop: &SearchPopulation,
-        trace: Option<&mut Vec<f64>>,
-    ) -> bool {
+    fn end_generation(&mut self, pop: &SearchPopulation, trace: Option<&mut Vec<f64>>) -> bool {
         let best = pop.fitness[pop.best()];
         if let Some(t) = trace {
             t.push(best);

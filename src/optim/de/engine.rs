@@ -13,7 +13,8 @@ use super::strategy::{DifferenceRanking, MutationInput};
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::optim::search::{
-    Limits, PopulationObjective, SearchPopulation, StopTracker, below, diff, repair_eq16, sanitize,
+    Limits, PopulationObjective, SearchPopulation, below, diff, repair_eq16, run_generations,
+    sanitize,
 };
 use crate::rng::Rng;
 use rand::RngExt;
@@ -321,20 +322,17 @@ impl<'a> Evolver<'a> {
         obj: &mut O,
         rng: &mut Rng,
         limits: Limits,
-        mut trace: Option<&mut Vec<f64>>,
+        trace: Option<&mut Vec<f64>>,
     ) -> RunStats {
-        let mut stats = RunStats::default();
         let per_generation = self.np * if self.literal { 3 } else { 1 };
-        let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
-        while limits.allow(stats.generations, stats.evaluations, per_generation) {
-            let (_, e) = self.generation(pop, obj, rng);
-            stats.generations += 1;
-            stats.evaluations += e;
-            if stop.end_generation(pop, trace.as_deref_mut()) {
-                break;
-            }
+        let (generations, evaluations) =
+            run_generations(pop, limits, per_generation, trace, |pop| {
+                self.generation(pop, obj, rng).1
+            });
+        RunStats {
+            generations,
+            evaluations,
         }
-        stats
     }
 }
 
