@@ -258,11 +258,14 @@ fn run_fastslam<S: LandmarkStore>(
                 d.selected_at = o.selected_at;
             }
         }
-        let est = f.pose_estimate();
-        path.push(est.mean);
-        while fixes.peek().is_some_and(|fx| fx.after_event == k) {
-            fixes.next();
-            covs.push(est.cov);
+        // The covariance only where a truth fix needs it (NEES).
+        path.push(f.pose_mean());
+        if fixes.peek().is_some_and(|fx| fx.after_event == k) {
+            let cov = f.pose_estimate().cov;
+            while fixes.peek().is_some_and(|fx| fx.after_event == k) {
+                fixes.next();
+                covs.push(cov);
+            }
         }
     }
     let map = f.map_estimate();

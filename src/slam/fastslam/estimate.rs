@@ -21,14 +21,10 @@ pub struct PoseEstimate {
     pub cov: Matrix3<f64>,
 }
 
-/// The weighted mean pose and mixture covariance of `particles` with
-/// normalised weights `w`.
-///
-/// The circular mean is taken relative to the first particle's heading
-/// `φ₀`: `φ̄ = φ₀ + atan2(Σ wᵢ sin δᵢ, Σ wᵢ cos δᵢ)`, `δᵢ = φᵢ − φ₀` wrapped
-/// (the same quantity, rotation invariant), so that the usual small `δᵢ`
-/// can use [`sin_cos_small`].
-pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> PoseEstimate {
+/// The weighted mean pose of `particles` with normalised weights `w`: the
+/// mean of [`pose_estimate`] without the covariance (what a path needs at
+/// every event).
+pub fn pose_mean<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> Pose {
     let phi0 = particles.first().map_or(0.0, |p| p.pose.z);
     let (mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0);
     for (p, &w) in particles.iter().zip(w) {
@@ -38,7 +34,18 @@ pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> 
         ss += w * s;
         sc += w * c;
     }
-    let mean = Pose::new(sx, sy, wrap_angle(phi0 + ss.atan2(sc)));
+    Pose::new(sx, sy, wrap_angle(phi0 + ss.atan2(sc)))
+}
+
+/// The weighted mean pose and mixture covariance of `particles` with
+/// normalised weights `w`.
+///
+/// The circular mean is taken relative to the first particle's heading
+/// `φ₀`: `φ̄ = φ₀ + atan2(Σ wᵢ sin δᵢ, Σ wᵢ cos δᵢ)`, `δᵢ = φᵢ − φ₀` wrapped
+/// (the same quantity, rotation invariant), so that the usual small `δᵢ`
+/// can use [`sin_cos_small`].
+pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> PoseEstimate {
+    let mean = pose_mean(particles, w);
     let mut cov = Matrix3::zeros();
     for (p, &w) in particles.iter().zip(w) {
         let d = pose_delta(&p.pose, &mean);

@@ -398,6 +398,11 @@ impl<S: LandmarkStore> FastSlam<S> {
         estimate::pose_estimate(self.set.states(), &self.norm_w)
     }
 
+    /// The mean of [`FastSlam::pose_estimate`] alone (no covariance).
+    pub fn pose_mean(&self) -> Pose {
+        estimate::pose_mean(self.set.states(), &self.norm_w)
+    }
+
     /// `sqrt(trace)` of the weighted covariance of the particle positions.
     pub fn pose_spread(&self) -> f64 {
         estimate::pose_spread(self.set.states(), &self.norm_w)
