@@ -177,11 +177,5 @@ fn threads_bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(
-    benches,
-    loop_bench,
-    step_bench,
-    store_bench,
-    threads_bench
-);
+criterion_group!(benches, loop_bench, step_bench, store_bench, threads_bench);
 criterion_main!(benches);
