@@ -52,7 +52,6 @@ fn distinct_first_column(path: &Path) -> usize {
 fn reads_every_row_of_the_real_files() {
     let Some(dir) = data_dir() else { return };
     let vp = VictoriaPark::load(&dir).unwrap();
-    // README: 61,945 odometry rows, 52,974 detections in 7,230 scans, 4,466 GPS fixes.
     assert_eq!(
         vp.odometry.len(),
         non_empty_lines(&dir.join(victoria::INPUTS))
