@@ -242,7 +242,9 @@ fn pd2(m: &Matrix2<f64>) -> bool {
 const MARGIN: f64 = 1e-6;
 
 /// A cheap test (no `hypot`, no `atan2`) that the Mahalanobis² of every
-/// measurement of `z` to landmark `lm` exceeds `threshold` for certain.
+/// measurement of `z` to landmark `lm` exceeds `k / (1 + MARGIN)` for
+/// certain (`k` is the threshold with its rounding margin, so that the caller
+/// computes it once per epoch).
 ///
 /// For a positive definite `S` the smallest `νᵀ S⁻¹ ν` over all `ν` with a
 /// given range component is `ν_r² / S_rr` (a Schur complement), and likewise
@@ -251,8 +253,8 @@ const MARGIN: f64 = 1e-6;
 /// landmark and its normal `w` (the rows of `Hf`, `Hv` at distance `d`):
 /// `S_rr = uᵀ(Pf + Pv_xy)u + R_rr`,
 /// `S_bb = wᵀ(Pf + Pv_xy)w / d² + 2 wᵀPv_xyθ / d + Pv_θθ + R_bb`.
-/// A measurement is out of reach when `|d − z_r| > √(threshold · S_rr)` or
-/// its bearing is farther than `β = √(threshold · S_bb)` from the
+/// A measurement is out of reach when `|d − z_r| > √(k · S_rr)` or
+/// its bearing is farther than `β = √(k · S_bb)` from the
 /// landmark's, tested as `cos Δb < 1 − β²/2 ≤ cos β` with the measured
 /// direction `dirs[j] = (cos, sin)(φ + b_j)`.
 fn surely_beyond(
@@ -262,7 +264,7 @@ fn surely_beyond(
     xv: &Pose,
     pv: &Matrix3<f64>,
     r: &Matrix2<f64>,
-    threshold: f64,
+    k: f64,
 ) -> bool {
     let delta = lm.mean - Vector2::new(xv.x, xv.y);
     let d2 = delta.norm_squared();
@@ -272,7 +274,6 @@ fn surely_beyond(
     let d = d2.sqrt();
     let u = delta / d;
     let p = lm.cov + pv.fixed_view::<2, 2>(0, 0);
-    let k = threshold * (1.0 + MARGIN);
     let reach_r2 = k * ((p * u).dot(&u) + r[(0, 0)]);
     let far_r = |m: &Measurement| {
         let dr = d - m.range;
@@ -299,9 +300,8 @@ fn surely_beyond(
 ///
 /// A landmark whose Mahalanobis² to every measurement provably exceeds both
 /// thresholds (bounds on the range and bearing residuals, see
-/// `surely_beyond`) is
-/// skipped without predicting its observation: it could neither be a
-/// candidate nor change whether a measurement is farther than
+/// `surely_beyond`) is skipped without predicting its observation: it could
+/// neither be a candidate nor change whether a measurement is farther than
 /// `new_landmark` from every landmark, so the result is the same as
 /// evaluating every pair.
 #[allow(clippy::too_many_arguments)]
@@ -320,7 +320,7 @@ pub fn associate_nearest<S: LandmarkStore>(
     out.nearest.clear();
     out.nearest.resize(z.len(), f64::INFINITY);
     let (cands, nearest) = (&mut out.candidates, &mut out.nearest);
-    let threshold = gate.max(new_landmark);
+    let k = gate.max(new_landmark) * (1.0 + MARGIN);
     // The bound needs positive definite covariances: checked once for the
     // pose and the sensor, per landmark for the features.
     let use_bound = (*pv == Matrix3::zeros() || pv.cholesky().is_some()) && pd2(r);
@@ -331,7 +331,7 @@ pub fn associate_nearest<S: LandmarkStore>(
     }));
     let dirs = &out.directions;
     map.for_each(|key, lm| {
-        if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, threshold) {
+        if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, k) {
             return;
         }
         let Some((zhat, s_inv)) = predict(lm, xv, pv, r) else {
@@ -377,7 +377,7 @@ pub fn predicted_visible(pose: &Pose, lm: &Landmark, range: f64) -> bool {
         return false;
     }
     let z = observe(pose, &lm.mean);
-    z[0] < VISIBLE_RANGE_FRACTION * range && z[1].abs() < VISIBLE_BEARING
+    z[0] < limit && z[1].abs() < VISIBLE_BEARING
 }
 
 #[cfg(test)]
@@ -445,7 +445,7 @@ mod tests {
                 .map(|m| Vector2::new((xv.z + m.bearing).cos(), (xv.z + m.bearing).sin()))
                 .collect();
             let threshold = rng.random_range(1.0..60.0);
-            if surely_beyond(&z, &dirs, &lm, &xv, &pv, &r, threshold) {
+            if surely_beyond(&z, &dirs, &lm, &xv, &pv, &r, threshold * (1.0 + MARGIN)) {
                 skipped += 1;
                 for m in &z {
                     let d2 = mahalanobis2(m, &lm, &xv, &pv, &r).unwrap();
