@@ -230,17 +230,17 @@ fn a_new_landmark_follows_the_inverse_observation() {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    // 16 particles split into several rayon tasks at observations; 130 also
-    // at control steps (FastSLAM 1.0 draws there).
+    // 40 and 130 particles: 3 and 9 blocks, so 2 threads split them (FastSLAM
+    // 1.0 also draws at control steps).
     let cases = [
-        (800, Algorithm::FastSlam2, cfg(16, 3)),
+        (800, Algorithm::FastSlam2, cfg(40, 3)),
         (150, Algorithm::FastSlam1, cfg(130, 3)),
         (
             800,
             Algorithm::FastSlam2,
             SlamConfig {
                 association: metapf::slam::run::Association::unknown(),
-                ..cfg(16, 3)
+                ..cfg(40, 3)
             },
         ),
         (
@@ -248,7 +248,7 @@ fn results_do_not_depend_on_the_thread_count() {
             Algorithm::FastSlam2,
             SlamConfig {
                 optimizer: Some(Box::new(Nudge { step: 1e-3 })),
-                ..cfg(16, 3)
+                ..cfg(40, 3)
             },
         ),
     ];
@@ -262,6 +262,61 @@ fn results_do_not_depend_on_the_thread_count() {
             pool.install(|| untimed(run(alg, &log, c).unwrap()))
         };
         assert_eq!(with(1), with(2), "{alg:?}");
+    }
+}
+
+#[test]
+fn a_segment_is_the_same_filter_as_its_events_one_by_one() {
+    // One pass per epoch on 2 threads against one call per event on 1 thread:
+    // the same state, and the same estimate after every event.
+    let log = truncated(&SimConfig::paper(), 4, 600);
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let cases = [
+        (Version::One, cfg(50, 2)),
+        (Version::Two, cfg(50, 2)),
+        (
+            Version::Two,
+            SlamConfig {
+                association: metapf::slam::run::Association::unknown(),
+                ..cfg(50, 2)
+            },
+        ),
+        (
+            Version::Two,
+            SlamConfig {
+                optimizer: Some(Box::new(Nudge { step: 1e-3 })),
+                ..cfg(50, 2)
+            },
+        ),
+    ];
+    for (version, c) in &cases {
+        let mut a = FastSlam::<TreeStore>::new(*version, &log, c).unwrap();
+        let mut b = a.clone();
+        let mut k = 0;
+        let mut epochs = 0;
+        while k < log.events.len() {
+            let seg = two.install(|| a.process_segment(&log.events[k..]).unwrap());
+            assert!(seg.len >= 1 && seg.estimates.len() == seg.len);
+            epochs += usize::from(seg.report.epoch.is_some());
+            for (j, est) in seg.estimates.iter().enumerate() {
+                let rep = one.install(|| b.process(&log.events[k + j]).unwrap());
+                if j + 1 == seg.len {
+                    assert_eq!(rep, seg.report, "{version:?} event {}", k + j);
+                }
+                assert_eq!(b.pose_estimate(), *est, "{version:?} event {}", k + j);
+            }
+            k += seg.len;
+        }
+        assert_eq!(epochs as u32, a.epochs());
+        assert_eq!(snapshot(&a), snapshot(&b), "{version:?}");
+        assert_eq!(a.particles().log_weights(), b.particles().log_weights());
     }
 }
 

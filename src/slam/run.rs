@@ -240,10 +240,16 @@ fn run_fastslam<S: LandmarkStore>(
     let mut f = FastSlam::<S>::new(version, log, cfg)?;
     let mut path = Vec::with_capacity(log.events.len());
     let mut covs = Vec::with_capacity(log.truth.len());
-    let mut fixes = log.truth.iter().peekable();
+    // How many truth fixes follow each event (each takes the covariance).
+    let mut fix_at = vec![0usize; log.events.len()];
+    for fx in &log.truth {
+        fix_at[fx.after_event] += 1;
+    }
     let mut d = Diagnostics::default();
-    for (k, e) in log.events.iter().enumerate() {
-        let rep = f.process(e)?;
+    let mut k = 0;
+    while k < log.events.len() {
+        let seg = f.process_segment(&log.events[k..])?;
+        let rep = seg.report;
         if let Some(ess) = rep.ess {
             d.ess.push(ess);
             d.unique.push(rep.unique.unwrap_or(cfg.particles));
@@ -258,15 +264,11 @@ fn run_fastslam<S: LandmarkStore>(
                 d.selected_at = o.selected_at;
             }
         }
-        // The covariance only where a truth fix needs it (NEES).
-        path.push(f.pose_mean());
-        if fixes.peek().is_some_and(|fx| fx.after_event == k) {
-            let cov = f.pose_estimate().cov;
-            while fixes.peek().is_some_and(|fx| fx.after_event == k) {
-                fixes.next();
-                covs.push(cov);
-            }
+        for (j, est) in seg.estimates.into_iter().enumerate() {
+            path.push(est.mean);
+            covs.extend(std::iter::repeat_n(est.cov, fix_at[k + j]));
         }
+        k += seg.len;
     }
     let map = f.map_estimate();
     let known = matches!(cfg.association, Association::Known);

@@ -7,7 +7,7 @@ use crate::num::wrap_angle;
 use crate::particles::ParticleSet;
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::Pose;
-use nalgebra::{Matrix3, Vector2};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 /// The filter's pose estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,39 +21,104 @@ pub struct PoseEstimate {
     pub cov: Matrix3<f64>,
 }
 
+/// Particles per block of [`Moments`]: a constant, so that the estimates do
+/// not depend on how the particles are split between threads.
+pub const BLOCK: usize = 16;
+
 /// The weighted mean pose of `particles` with normalised weights `w`: the
-/// mean of [`pose_estimate`] without the covariance (what a path needs at
-/// every event).
+/// mean of [`pose_estimate`].
 pub fn pose_mean<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> Pose {
-    let phi0 = particles.first().map_or(0.0, |p| p.pose.z);
-    let (mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0);
-    for (p, &w) in particles.iter().zip(w) {
-        sx += w * p.pose.x;
-        sy += w * p.pose.y;
-        let (s, c) = sin_cos_small(wrap_angle(p.pose.z - phi0));
-        ss += w * s;
-        sc += w * c;
-    }
-    Pose::new(sx, sy, wrap_angle(phi0 + ss.atan2(sc)))
+    pose_estimate(particles, w).mean
 }
 
 /// The weighted mean pose and mixture covariance of `particles` with
-/// normalised weights `w`.
-///
-/// The circular mean is taken relative to the first particle's heading
-/// `φ₀`: `φ̄ = φ₀ + atan2(Σ wᵢ sin δᵢ, Σ wᵢ cos δᵢ)`, `δᵢ = φᵢ − φ₀` wrapped
-/// (the same quantity, rotation invariant), so that the usual small `δᵢ`
-/// can use [`sin_cos_small`].
+/// normalised weights `w`: the [`Moments`] of each block of [`BLOCK`]
+/// particles, then [`Moments::combine`] in block order.
 pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> PoseEstimate {
-    let mean = pose_mean(particles, w);
-    let mut cov = Matrix3::zeros();
-    for (p, &w) in particles.iter().zip(w) {
-        let d = pose_delta(&p.pose, &mean);
-        cov += (p.pv + d * d.transpose()) * w;
+    let blocks: Vec<Moments> = particles
+        .chunks(BLOCK)
+        .zip(w.chunks(BLOCK))
+        .map(|(ps, ws)| {
+            let mut m = Moments::default();
+            for (p, &w) in ps.iter().zip(ws) {
+                m.add(&p.pose, &p.pv, w);
+            }
+            m
+        })
+        .collect();
+    Moments::combine(&blocks)
+}
+
+/// Weighted moments of a block of poses about the block's first pose `r`:
+/// `W = Σ wᵢ`, `s = Σ wᵢ dᵢ`, `M = Σ wᵢ (Pvᵢ + dᵢ dᵢᵀ)` with
+/// `dᵢ = xᵢ − r` (heading wrapped), and the circular sums
+/// `Σ wᵢ sin dφᵢ`, `Σ wᵢ cos dφᵢ`. A block can be summed where its
+/// particles are processed (a thread of its own); [`Moments::combine`] then
+/// shifts the blocks to the first block's reference, so the result is the
+/// same whichever thread summed which block.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Moments {
+    r: Option<Pose>,
+    w: f64,
+    s: Vector3<f64>,
+    m: Matrix3<f64>,
+    sin: f64,
+    cos: f64,
+}
+
+impl Moments {
+    /// Adds the pose Gaussian `(x, Pv)` with weight `w` (the first pose
+    /// added is the reference).
+    #[inline]
+    pub fn add(&mut self, x: &Pose, pv: &Matrix3<f64>, w: f64) {
+        let r = *self.r.get_or_insert(*x);
+        let d = pose_delta(x, &r);
+        let (sin, cos) = sin_cos_small(d.z);
+        self.w += w;
+        self.s += d * w;
+        self.m += (pv + d * d.transpose()) * w;
+        self.sin += w * sin;
+        self.cos += w * cos;
     }
-    PoseEstimate {
-        mean,
-        cov: (cov + cov.transpose()) * 0.5,
+
+    /// The estimate from the blocks' moments, in their order. With `r` the
+    /// first block's reference and `cᵦ` block `b`'s reference relative to
+    /// it, the heading is the circular mean
+    /// `φ̄ = r_φ + atan2(Σᵦ (sᵦ cos cᵦ + cᵦ' sin cᵦ), Σᵦ (cᵦ' cos cᵦ − sᵦ sin cᵦ))`
+    /// (`sᵦ, cᵦ'` the block's sine and cosine sums, rotated by `cᵦ`), the
+    /// position the weighted mean, and the covariance
+    /// `Σ wᵢ (Pvᵢ + δᵢ δᵢᵀ) / W` with `δᵢ = dᵢ + cᵦ − μ`, `μ = x̄ − r`,
+    /// expanded in the sums. This is the mixture covariance about the mean
+    /// whenever the headings lie within ±π/2 of `r_φ` (beyond, the heading
+    /// deviations of some particles are taken the other way round the circle).
+    pub fn combine<'a>(blocks: impl IntoIterator<Item = &'a Moments>) -> PoseEstimate {
+        let mut r = None;
+        let (mut w, mut s, mut m) = (0.0, Vector3::zeros(), Matrix3::zeros());
+        let (mut sin, mut cos) = (0.0, 0.0);
+        for b in blocks {
+            let Some(rb) = b.r else { continue };
+            let c = pose_delta(&rb, r.get_or_insert(rb));
+            let (sc, cc) = c.z.sin_cos();
+            w += b.w;
+            s += b.s + c * b.w;
+            m += b.m + b.s * c.transpose() + c * b.s.transpose() + c * c.transpose() * b.w;
+            sin += b.sin * cc + b.cos * sc;
+            cos += b.cos * cc - b.sin * sc;
+        }
+        let Some(r) = r else {
+            return PoseEstimate {
+                mean: Pose::zeros(),
+                cov: Matrix3::zeros(),
+            };
+        };
+        let mu = Vector3::new(s.x / w, s.y / w, sin.atan2(cos));
+        let mean = Pose::new(r.x + mu.x, r.y + mu.y, wrap_angle(r.z + mu.z));
+        // Σ w (D − μ)(D − μ)ᵀ = M − s μᵀ − μ sᵀ + W μ μᵀ, D = d + c.
+        let cov = (m - s * mu.transpose() - mu * s.transpose() + mu * mu.transpose() * w) / w;
+        PoseEstimate {
+            mean,
+            cov: (cov + cov.transpose()) * 0.5,
+        }
     }
 }
 
@@ -147,6 +212,61 @@ mod tests {
                 "{x}"
             );
             assert!((c - x.cos()).abs() <= 2.0 * f64::EPSILON, "{x}");
+        }
+    }
+
+    /// The mixture estimate by its definition, in one block and two passes.
+    fn two_pass(ps: &[Particle<TreeStore>], w: &[f64]) -> PoseEstimate {
+        let (s, c) = ps.iter().zip(w).fold((0.0, 0.0), |(s, c), (p, w)| {
+            (s + w * p.pose.z.sin(), c + w * p.pose.z.cos())
+        });
+        let x = ps.iter().zip(w).map(|(p, w)| w * p.pose.x).sum::<f64>();
+        let y = ps.iter().zip(w).map(|(p, w)| w * p.pose.y).sum::<f64>();
+        let mean = Pose::new(x, y, s.atan2(c));
+        let cov = ps.iter().zip(w).fold(Matrix3::zeros(), |a, (p, &w)| {
+            let d = pose_delta(&p.pose, &mean);
+            a + (p.pv + d * d.transpose()) * w
+        });
+        PoseEstimate { mean, cov }
+    }
+
+    #[test]
+    fn blocked_moments_equal_the_two_pass_estimate() {
+        use crate::rng::stream;
+        use rand::RngExt;
+        // 100 particles (7 blocks) around headings across the ±π cut and
+        // around 0, spread from centimetres to metres.
+        for (case, (heading, spread)) in [(3.1, 0.01), (-3.0, 0.3), (0.2, 2.0), (3.14, 1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut rng = stream(11, &[case as u64]);
+            let mut ps = Vec::new();
+            let mut w = Vec::new();
+            for _ in 0..100 {
+                let mut p = Particle::<TreeStore>::new(Pose::new(
+                    150.0 + spread * rng.random_range(-1.0..1.0),
+                    -80.0 + spread * rng.random_range(-1.0..1.0),
+                    wrap_angle(heading + 0.5 * spread * rng.random_range(-1.0..1.0)),
+                ));
+                let a = spread * rng.random_range(0.0..1.0);
+                p.pv = Matrix3::from_diagonal(&Vector3::new(a, 2.0 * a, 0.01 * a));
+                ps.push(p);
+                w.push(rng.random_range(0.1..1.0));
+            }
+            let total: f64 = w.iter().sum();
+            w.iter_mut().for_each(|x| *x /= total);
+            let (got, want) = (pose_estimate(&ps, &w), two_pass(&ps, &w));
+            let d = pose_delta(&got.mean, &want.mean);
+            assert!(d.norm() < 1e-12, "case {case}: mean off by {d}");
+            let scale = want.cov.norm();
+            assert!(
+                (got.cov - want.cov).norm() < 1e-12 * scale,
+                "case {case}: {} vs {}",
+                got.cov,
+                want.cov
+            );
+            assert_eq!(got.cov, got.cov.transpose());
         }
     }
 

@@ -20,10 +20,13 @@
 //!    `N_eff < ess_threshold · N`.
 //!
 //! Weights are log-weights throughout. Particles are processed in parallel
-//! with rayon; particle `i`'s draws at event `k` come from
+//! with rayon, in blocks of [`estimate::BLOCK`], one pass per observation
+//! epoch ([`FastSlam::process_segment`]: the controls since the last
+//! observation, then steps 1–4); particle `i`'s draws at event `k` come from
 //! `stream(seed, &[purpose::PROPOSE, k, i])` and resampling at event `k`
-//! from `stream(seed, &[purpose::RESAMPLE, k])`, so the result is
-//! bit-identical for any number of threads.
+//! from `stream(seed, &[purpose::RESAMPLE, k])`, and the pose estimate is
+//! summed per block and combined in block order ([`estimate::Moments`]), so
+//! the result is bit-identical for any number of threads.
 //!
 //! ```
 //! use metapf::slam::fastslam::{FastSlam, Version};
@@ -67,6 +70,7 @@ use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::run::SlamConfig;
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{Control, Pose, VehicleModel};
+use estimate::{BLOCK, Moments};
 use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
@@ -81,12 +85,6 @@ pub enum Version {
     /// FastSLAM 2.0: poses sampled from the observation-refined Gaussian.
     Two,
 }
-
-/// Smallest number of particles per rayon task for a control step (a
-/// prediction is tens of nanoseconds).
-const MIN_LEN_PREDICT: usize = 64;
-/// Smallest number of particles per rayon task at an observation epoch.
-const MIN_LEN_OBSERVE: usize = 4;
 
 /// What one [`FastSlam::process`] call did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -126,13 +124,30 @@ pub(crate) struct Work {
     pub(crate) lin_pose: Pose,
 }
 
-/// The per-epoch constants every particle needs.
-struct Ctx {
+/// What [`FastSlam::process_segment`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Segment {
+    /// Events consumed: the controls up to and including the first
+    /// observation, or every event when there is none.
+    pub len: usize,
+    /// The pose estimate after each consumed event (what
+    /// [`FastSlam::pose_estimate`] gives after it).
+    pub estimates: Vec<PoseEstimate>,
+    /// The observation's report (the default when there was none).
+    pub report: StepReport,
+}
+
+/// The constants every particle needs in one pass.
+struct Ctx<'a> {
     version: Version,
+    vehicle: &'a dyn VehicleModel,
+    q: Matrix2<f64>,
+    q_sqrt: Matrix2<f64>,
     r: Matrix2<f64>,
     association: Association,
     sensor_range: f64,
     seed: u64,
+    /// The event index of the pass's first event.
     event: u64,
     epoch: u32,
 }
@@ -162,6 +177,8 @@ pub struct FastSlam<S: LandmarkStore> {
     ancestors: Vec<usize>,
     /// Normalised weights (refreshed after every observation epoch).
     norm_w: Vec<f64>,
+    /// Per block of particles, the moments after each control of a pass.
+    moments: Vec<Moments>,
 }
 
 impl<S: LandmarkStore> FastSlam<S> {
@@ -215,6 +232,7 @@ impl<S: LandmarkStore> FastSlam<S> {
             genomes: Vec::new(),
             ancestors: Vec::with_capacity(n),
             norm_w: vec![1.0 / n as f64; n],
+            moments: Vec::new(),
         })
     }
 
@@ -249,67 +267,153 @@ impl<S: LandmarkStore> FastSlam<S> {
 
     /// Processes one event of the log.
     pub fn process(&mut self, event: &Event) -> Result<StepReport> {
-        let report = match event {
-            Event::Control { dt, u } => {
-                self.predict(u, *dt);
-                StepReport::default()
-            }
-            Event::Observe { z } => self.observe(z)?,
-        };
-        self.event += 1;
+        let (_, report) = self.advance(std::slice::from_ref(event), None)?;
         Ok(report)
     }
 
-    fn predict(&mut self, u: &Control, dt: f64) {
-        let (vehicle, q, q_sqrt) = (&*self.vehicle, &self.q, &self.q_sqrt);
-        let (seed, event, version) = (self.seed, self.event, self.version);
-        let step = |i: usize, p: &mut Particle<S>, _: &mut Work| match version {
-            Version::Two => fs2::predict(p, vehicle, u, dt, q),
-            Version::One => {
-                let mut rng = stream(seed, &[purpose::PROPOSE, event, i as u64]);
-                fs1::predict(p, vehicle, u, dt, q_sqrt, &mut rng)
-            }
-        };
-        for_each_particle(
-            self.set.states_mut(),
-            &mut self.works,
-            MIN_LEN_PREDICT,
-            step,
-        );
+    /// Processes the events of `events` up to and including the first
+    /// observation (all of them when there is none) and returns the pose
+    /// estimate after each: the same filter, bit for bit, as calling
+    /// [`FastSlam::process`] on each event and [`FastSlam::pose_estimate`]
+    /// after it, but with one parallel pass over the particles per
+    /// observation epoch instead of one per event (each block of particles
+    /// sums its share of the estimates after the controls as it goes).
+    ///
+    /// ```
+    /// use metapf::slam::fastslam::{FastSlam, Version};
+    /// use metapf::slam::map::Map;
+    /// use metapf::slam::run::SlamConfig;
+    /// use metapf::slam::sim::{simulate, SimConfig};
+    /// use metapf::slam::store::TreeStore;
+    ///
+    /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
+    /// let cfg = SlamConfig { particles: 40, ..SlamConfig::default() };
+    /// let (mut a, mut b) = (
+    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
+    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
+    /// );
+    /// let seg = a.process_segment(&log.events)?;
+    /// assert!(seg.report.epoch == Some(0) && seg.estimates.len() == seg.len);
+    /// for (e, est) in log.events[..seg.len].iter().zip(&seg.estimates) {
+    ///     b.process(e)?;
+    ///     assert_eq!(b.pose_estimate(), *est);
+    /// }
+    /// # Ok::<(), metapf::Error>(())
+    /// ```
+    pub fn process_segment(&mut self, events: &[Event]) -> Result<Segment> {
+        let mut estimates = Vec::new();
+        let (len, report) = self.advance(events, Some(&mut estimates))?;
+        if report.epoch.is_some() {
+            estimates.push(self.pose_estimate());
+        }
+        Ok(Segment {
+            len,
+            estimates,
+            report,
+        })
     }
 
-    fn observe(&mut self, z: &[Measurement]) -> Result<StepReport> {
-        let epoch = self.epoch;
-        self.epoch += 1;
-        if let Association::Known = self.association
+    /// Processes `events` up to and including the first observation in one
+    /// parallel pass over blocks of particles (two around an optimiser
+    /// stage): each particle applies the controls, then associates,
+    /// proposes and (without an optimiser) updates its map. With `record`,
+    /// each block sums the [`estimate::Moments`] of its particles after each
+    /// control, and the estimates after the controls go to `record` before
+    /// the observation changes the weights. Returns the number of events
+    /// consumed and the observation's report.
+    fn advance(
+        &mut self,
+        events: &[Event],
+        record: Option<&mut Vec<PoseEstimate>>,
+    ) -> Result<(usize, StepReport)> {
+        let obs = events
+            .iter()
+            .position(|e| matches!(e, Event::Observe { .. }));
+        let (controls, z) = match obs {
+            Some(j) => match &events[j] {
+                Event::Observe { z } => (&events[..j], Some(&z[..])),
+                Event::Control { .. } => unreachable!("position found an observation"),
+            },
+            None => (events, None),
+        };
+        let obs_event = self.event + controls.len() as u64;
+        if let (Some(z), Association::Known) = (z, self.association)
             && let Some(j) = z.iter().position(|m| m.id.is_none())
         {
             return Err(Error::input(
-                format!("measurement {j} at event {}", self.event),
+                format!("measurement {j} at event {obs_event}"),
                 "known data association needs a landmark id on every measurement; use unknown association",
             ));
         }
+        let vehicle = self.vehicle.clone();
         let ctx = Ctx {
             version: self.version,
+            vehicle: &*vehicle,
+            q: self.q,
+            q_sqrt: self.q_sqrt,
             r: self.r,
             association: self.association,
             sensor_range: self.sensor_range,
             seed: self.seed,
             event: self.event,
-            epoch,
+            epoch: self.epoch,
         };
+        // Without an optimiser the map update needs nothing from the other
+        // particles: it joins the same pass.
+        let fused = z.is_some() && self.optimizer.is_none();
+        let recorded = if record.is_some() { controls.len() } else { 0 };
+        let weights = &self.norm_w;
+        for_each_block(
+            self.set.states_mut(),
+            &mut self.works,
+            &mut self.moments,
+            recorded,
+            |first, ps, ws, acc| {
+                acc.fill(Moments::default());
+                for (j, (p, w)) in ps.iter_mut().zip(ws.iter_mut()).enumerate() {
+                    let i = first + j;
+                    for (k, e) in controls.iter().enumerate() {
+                        if let Event::Control { dt, u } = e {
+                            ctx.predict(i, p, u, *dt, ctx.event + k as u64);
+                            if let Some(a) = acc.get_mut(k) {
+                                a.add(&p.pose, &p.pv, weights[i]);
+                            }
+                        }
+                    }
+                    if let Some(z) = z {
+                        ctx.propose(i, p, w, z, obs_event);
+                        if fused && !w.failed {
+                            ctx.update_map(p, w, z);
+                        }
+                    }
+                }
+            },
+        );
+        if let Some(out) = record {
+            let stride = recorded.max(1);
+            out.extend(
+                (0..recorded)
+                    .map(|k| Moments::combine(self.moments.iter().skip(k).step_by(stride))),
+            );
+        }
+        self.event = obs_event;
+        let Some(z) = z else {
+            return Ok((events.len(), StepReport::default()));
+        };
+        let report = self.observe(&ctx, z, fused)?;
+        self.event += 1;
+        Ok((controls.len() + 1, report))
+    }
+
+    /// Steps 2 (weights) to 5 of an observation epoch whose proposal (and,
+    /// when `fused`, map update) the particles have done.
+    fn observe(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
+        let epoch = self.epoch;
+        self.epoch += 1;
         let mut report = StepReport {
             epoch: Some(epoch),
             ..StepReport::default()
         };
-
-        // 1–2: associate, propose, weight.
-        for_each_particle(
-            self.set.states_mut(),
-            &mut self.works,
-            MIN_LEN_OBSERVE,
-            |i, p, w| ctx.propose(i, p, w, z),
-        );
         if let Some(i) = self.works.iter().position(|w| w.failed) {
             return Err(Error::Degenerate {
                 step: self.event as usize,
@@ -329,12 +433,19 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
 
         // 4: map update, new landmarks, pruning.
-        for_each_particle(
-            self.set.states_mut(),
-            &mut self.works,
-            MIN_LEN_OBSERVE,
-            |_, p, w| ctx.update_map(p, w, z),
-        );
+        if !fused {
+            for_each_block(
+                self.set.states_mut(),
+                &mut self.works,
+                &mut self.moments,
+                0,
+                |_, ps, ws, _| {
+                    for (p, w) in ps.iter_mut().zip(ws.iter_mut()) {
+                        ctx.update_map(p, w, z);
+                    }
+                },
+            );
+        }
         self.set.check_weights(self.event as usize)?;
 
         // 5: resample.
@@ -420,14 +531,33 @@ impl<S: LandmarkStore> FastSlam<S> {
     }
 }
 
-impl Ctx {
-    /// Steps 1–2 for particle `i`.
+impl Ctx<'_> {
+    /// The control step `(u, dt)` (event `event`) for particle `i`.
+    fn predict<S: LandmarkStore>(
+        &self,
+        i: usize,
+        p: &mut Particle<S>,
+        u: &Control,
+        dt: f64,
+        event: u64,
+    ) {
+        match self.version {
+            Version::Two => fs2::predict(p, self.vehicle, u, dt, &self.q),
+            Version::One => {
+                let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
+                fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
+            }
+        }
+    }
+
+    /// Steps 1–2 for particle `i` at observation event `event`.
     fn propose<S: LandmarkStore>(
         &self,
         i: usize,
         p: &mut Particle<S>,
         w: &mut Work,
         z: &[Measurement],
+        event: u64,
     ) {
         w.dlw = 0.0;
         w.sampled = false;
@@ -465,7 +595,7 @@ impl Ctx {
         if w.assoc.matched.is_empty() && w.assoc.new.is_empty() {
             return; // nothing seen: keep accumulating Pv
         }
-        let mut rng = stream(self.seed, &[purpose::PROPOSE, self.event, i as u64]);
+        let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
         w.sampled = true;
         if w.assoc.matched.is_empty() {
             w.failed = fs2::sample_predicted(p, &mut rng).is_none();
@@ -515,27 +645,42 @@ impl Ctx {
     }
 }
 
-/// Runs `f(i, particle i, work i)` for every particle: in rayon tasks of at
-/// least `min_len` particles, or in a plain loop when one task or one thread
-/// would run them all anyway (saving rayon's overhead at every control
-/// step). Each call touches only its own particle and work, with its own
-/// random stream, so both paths give bit-identical results.
-fn for_each_particle<S, F>(states: &mut [Particle<S>], works: &mut [Work], min_len: usize, f: F)
-where
+/// Runs `f(first, particles, works, moments)` for every block of
+/// [`estimate::BLOCK`] particles (`first` the index of its first particle),
+/// giving each block `per_block` entries of `moments` (resized to fit):
+/// in rayon tasks, or in a plain loop with one block or one thread. Each call
+/// touches only its own block, with its particles' own random streams, so
+/// both paths give bit-identical results.
+fn for_each_block<S, F>(
+    states: &mut [Particle<S>],
+    works: &mut [Work],
+    moments: &mut Vec<Moments>,
+    per_block: usize,
+    f: F,
+) where
     S: LandmarkStore,
-    F: Fn(usize, &mut Particle<S>, &mut Work) + Send + Sync,
+    F: Fn(usize, &mut [Particle<S>], &mut [Work], &mut [Moments]) + Send + Sync,
 {
-    if states.len() <= min_len || rayon::current_num_threads() == 1 {
-        for (i, (p, w)) in states.iter_mut().zip(works.iter_mut()).enumerate() {
-            f(i, p, w);
-        }
+    let stride = per_block.max(1);
+    moments.resize(states.len().div_ceil(BLOCK) * stride, Moments::default());
+    let run =
+        |(b, ((ps, ws), acc)): (usize, ((&mut [Particle<S>], &mut [Work]), &mut [Moments]))| {
+            f(b * BLOCK, ps, ws, &mut acc[..per_block])
+        };
+    if states.len() <= BLOCK || rayon::current_num_threads() == 1 {
+        states
+            .chunks_mut(BLOCK)
+            .zip(works.chunks_mut(BLOCK))
+            .zip(moments.chunks_mut(stride))
+            .enumerate()
+            .for_each(run);
     } else {
         states
-            .par_iter_mut()
-            .zip(works.par_iter_mut())
-            .with_min_len(min_len)
+            .par_chunks_mut(BLOCK)
+            .zip(works.par_chunks_mut(BLOCK))
+            .zip(moments.par_chunks_mut(stride))
             .enumerate()
-            .for_each(|(i, (p, w))| f(i, p, w));
+            .for_each(run);
     }
 }
 
