@@ -57,6 +57,7 @@ pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> 
 /// shifts the blocks to the first block's reference, so the result is the
 /// same whichever thread summed which block.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(align(64))] // no two blocks' moments share a cache line
 pub struct Moments {
     r: Option<Pose>,
     w: f64,

@@ -179,6 +179,8 @@ pub struct FastSlam<S: LandmarkStore> {
     norm_w: Vec<f64>,
     /// Per block of particles, the moments after each control of a pass.
     moments: Vec<Moments>,
+    /// Room for the particles of a resampling.
+    spare: Vec<Particle<S>>,
 }
 
 impl<S: LandmarkStore> FastSlam<S> {
@@ -233,6 +235,7 @@ impl<S: LandmarkStore> FastSlam<S> {
             ancestors: Vec::with_capacity(n),
             norm_w: vec![1.0 / n as f64; n],
             moments: Vec::new(),
+            spare: Vec::with_capacity(n),
         })
     }
 
@@ -461,7 +464,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 let mut rng = stream(self.seed, &[purpose::RESAMPLE, self.event]);
                 self.resampler
                     .resample(&self.norm_w, n, &mut rng, &mut self.ancestors);
-                self.set.select(&self.ancestors);
+                self.set.select_reusing(&self.ancestors, &mut self.spare);
                 self.norm_w.fill(1.0 / n as f64);
                 report.resampled = true;
                 report.unique = Some(unique_count(&self.ancestors, n));
