@@ -237,7 +237,7 @@ mod tests {
         use rand::RngExt;
         // 100 particles (7 blocks) around headings across the ±π cut and
         // around 0, spread from centimetres to metres.
-        for (case, (heading, spread)) in [(3.1, 0.01), (-3.0, 0.3), (0.2, 2.0), (3.14, 1.0)]
+        for (case, (heading, spread)) in [(3.1, 0.01), (-3.0, 0.3), (0.2, 2.0), (3.13, 1.0)]
             .into_iter()
             .enumerate()
         {

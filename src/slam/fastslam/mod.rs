@@ -666,24 +666,21 @@ fn for_each_block<S, F>(
 {
     let stride = per_block.max(1);
     moments.resize(states.len().div_ceil(BLOCK) * stride, Moments::default());
-    let run =
-        |(b, ((ps, ws), acc)): (usize, ((&mut [Particle<S>], &mut [Work]), &mut [Moments]))| {
-            f(b * BLOCK, ps, ws, &mut acc[..per_block])
-        };
     if states.len() <= BLOCK || rayon::current_num_threads() == 1 {
-        states
+        let blocks = states
             .chunks_mut(BLOCK)
             .zip(works.chunks_mut(BLOCK))
-            .zip(moments.chunks_mut(stride))
-            .enumerate()
-            .for_each(run);
+            .zip(moments.chunks_mut(stride));
+        for (b, ((ps, ws), acc)) in blocks.enumerate() {
+            f(b * BLOCK, ps, ws, &mut acc[..per_block]);
+        }
     } else {
         states
             .par_chunks_mut(BLOCK)
             .zip(works.par_chunks_mut(BLOCK))
             .zip(moments.par_chunks_mut(stride))
             .enumerate()
-            .for_each(run);
+            .for_each(|(b, ((ps, ws), acc))| f(b * BLOCK, ps, ws, &mut acc[..per_block]));
     }
 }
 
