@@ -512,7 +512,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         estimate::pose_estimate(self.set.states(), &self.norm_w)
     }
 
-    /// The mean of [`FastSlam::pose_estimate`] alone (no covariance).
+    /// The mean of [`FastSlam::pose_estimate`].
     pub fn pose_mean(&self) -> Pose {
         estimate::pose_mean(self.set.states(), &self.norm_w)
     }
