@@ -372,19 +372,28 @@ impl<S: LandmarkStore> FastSlam<S> {
             &mut self.moments,
             recorded,
             |first, ps, ws, acc| {
-                acc.fill(Moments::default());
-                for (j, (p, w)) in ps.iter_mut().zip(ws.iter_mut()).enumerate() {
-                    let i = first + j;
-                    for (k, e) in controls.iter().enumerate() {
-                        if let Event::Control { dt, u } = e {
+                // Control by control over the block (each particle's own
+                // sequence of operations whatever the order), then the
+                // observation particle by particle.
+                for (k, e) in controls.iter().enumerate() {
+                    if let Event::Control { dt, u } = e {
+                        let mut a = Moments::default();
+                        let recorded = k < acc.len();
+                        for (j, p) in ps.iter_mut().enumerate() {
+                            let i = first + j;
                             ctx.predict(i, p, u, *dt, ctx.event + k as u64);
-                            if let Some(a) = acc.get_mut(k) {
+                            if recorded {
                                 a.add(&p.pose, &p.pv, weights[i]);
                             }
                         }
+                        if recorded {
+                            acc[k] = a;
+                        }
                     }
-                    if let Some(z) = z {
-                        ctx.propose(i, p, w, z, obs_event);
+                }
+                if let Some(z) = z {
+                    for (j, (p, w)) in ps.iter_mut().zip(ws.iter_mut()).enumerate() {
+                        ctx.propose(first + j, p, w, z, obs_event);
                         if fused && !w.failed {
                             ctx.update_map(p, w, z);
                         }
