@@ -106,12 +106,8 @@ pub(crate) fn assert_jacobians_match_central_differences(
     dt: f64,
     cases: &[(f64, f64, f64, f64, f64)],
 ) {
+    use crate::slam::fastslam::gauss::pose_delta as diff;
     use approx::assert_relative_eq;
-    let diff = |a: &Pose, b: &Pose| -> Vector3<f64> {
-        let mut d = a - b;
-        d.z = wrap_angle(d.z);
-        d
-    };
     let h = 1e-6;
     for &(x, y, phi, v, g) in cases {
         let p = Pose::new(x, y, phi);

@@ -35,18 +35,18 @@ pub fn pose_mean<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> Pose
 /// normalised weights `w`: the [`Moments`] of each block of [`BLOCK`]
 /// particles, then [`Moments::combine`] in block order.
 pub fn pose_estimate<S: LandmarkStore>(particles: &[Particle<S>], w: &[f64]) -> PoseEstimate {
-    let blocks: Vec<Moments> = particles
-        .chunks(BLOCK)
-        .zip(w.chunks(BLOCK))
-        .map(|(ps, ws)| {
-            let mut m = Moments::default();
-            for (p, &w) in ps.iter().zip(ws) {
-                m.add(&p.pose, &p.pv, w);
-            }
-            m
-        })
-        .collect();
-    Moments::combine(&blocks)
+    Moments::combine(
+        particles
+            .chunks(BLOCK)
+            .zip(w.chunks(BLOCK))
+            .map(|(ps, ws)| {
+                let mut m = Moments::default();
+                for (p, &w) in ps.iter().zip(ws) {
+                    m.add(&p.pose, &p.pv, w);
+                }
+                m
+            }),
+    )
 }
 
 /// Weighted moments of a block of poses about the block's first pose `r`:
@@ -92,7 +92,7 @@ impl Moments {
     /// expanded in the sums. This is the mixture covariance about the mean
     /// whenever the headings lie within ±π/2 of `r_φ` (beyond, the heading
     /// deviations of some particles are taken the other way round the circle).
-    pub fn combine<'a>(blocks: impl IntoIterator<Item = &'a Moments>) -> PoseEstimate {
+    pub fn combine(blocks: impl IntoIterator<Item = Moments>) -> PoseEstimate {
         let mut r = None;
         let (mut w, mut s, mut m) = (0.0, Vector3::zeros(), Matrix3::zeros());
         let (mut sin, mut cos) = (0.0, 0.0);

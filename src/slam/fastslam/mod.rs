@@ -404,8 +404,9 @@ impl<S: LandmarkStore> FastSlam<S> {
         if let Some(out) = record {
             let stride = recorded.max(1);
             out.extend(
-                (0..recorded)
-                    .map(|k| Moments::combine(self.moments.iter().skip(k).step_by(stride))),
+                (0..recorded).map(|k| {
+                    Moments::combine(self.moments.iter().skip(k).step_by(stride).copied())
+                }),
             );
         }
         self.event = obs_event;
