@@ -11,7 +11,9 @@ pub mod smoother;
 pub mod vehicle;
 
 pub mod association;
+pub mod config;
 pub mod fastslam;
 pub mod largemap;
+pub mod readings;
 pub mod run;
 pub mod store;

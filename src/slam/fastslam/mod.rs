@@ -55,8 +55,9 @@ pub mod fs2;
 pub mod gauss;
 pub mod particle;
 pub mod problem;
-pub mod readings;
 
+/// The reading switches (moved to [`crate::slam::readings`]).
+pub use crate::slam::readings;
 pub use estimate::PoseEstimate;
 pub use particle::Particle;
 
@@ -68,15 +69,15 @@ use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{purpose, stream};
 use crate::slam::association::{Associated, Association, associate_known, associate_nearest};
+use crate::slam::config::SlamConfig;
 use crate::slam::log::{Event, Measurement, SlamLog};
-use crate::slam::run::SlamConfig;
+use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{Control, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
 use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
-use readings::{OptimizerOrder, ResampleRule, ScoredEstimate};
 use std::sync::Arc;
 
 /// Which FastSLAM.
@@ -143,7 +144,7 @@ pub struct Segment {
 #[derive(Debug, Clone, Copy)]
 struct Readings {
     order: OptimizerOrder,
-    fitness: readings::FitnessCovariance,
+    fitness: FitnessCovariance,
     resample: ResampleRule,
     estimate: ScoredEstimate,
 }

@@ -23,9 +23,9 @@
 use super::Work;
 use super::gauss::PoseGaussian;
 use super::particle::Particle;
-use super::readings::FitnessCovariance;
 use crate::optim::GenomeProblem;
 use crate::slam::log::Measurement;
+use crate::slam::readings::FitnessCovariance;
 use crate::slam::sensor::{innovation, observe};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::Pose;

@@ -1,5 +1,5 @@
 //! The readings of the paper that FastSLAM itself decides (`DESIGN.md`,
-//! "Readings of the paper"): each a [`crate::slam::run::SlamConfig`] field
+//! "Readings of the paper"): each a [`crate::slam::config::SlamConfig`] field
 //! whose default is the reading the reproduction chose. The optimiser's own
 //! readings (generations, early stop, population scope, weight rule) live in
 //! its configuration, the scenario's (loops) in the simulator's.

@@ -1,0 +1,162 @@
+//! The settings of a SLAM run: which estimator ([`Algorithm`]) and how it is
+//! configured ([`SlamConfig`]). The FastSLAM engine
+//! ([`crate::slam::fastslam`]) and the runner ([`crate::slam::run`]) both
+//! read them; neither depends on the other for its configuration.
+
+use super::association::Association;
+use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
+use super::store::StoreKind;
+use crate::error::{Error, Result};
+use crate::optim::WeightOptimizer;
+use crate::resample::ResamplerKind;
+use serde::{Deserialize, Serialize};
+
+/// The SLAM estimators [`crate::slam::run::run`] knows (serde: `fastslam1`, `fastslam2`,
+/// `ekf-slam`, `smoother`).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Algorithm {
+    /// FastSLAM 1.0.
+    #[serde(rename = "fastslam1")]
+    FastSlam1,
+    /// FastSLAM 2.0 (the flagship; the optimiser stage plugs in here).
+    #[serde(rename = "fastslam2")]
+    FastSlam2,
+    /// EKF-SLAM.
+    #[serde(rename = "ekf-slam")]
+    EkfSlam,
+    /// The full-SLAM batch smoother ([`crate::slam::smoother`]): not a
+    /// filter, it uses all the data for every pose (the hindsight floor).
+    #[serde(rename = "smoother")]
+    Smoother,
+}
+
+impl Algorithm {
+    /// All names, for error messages.
+    pub const NAMES: [&'static str; 4] = ["fastslam1", "fastslam2", "ekf-slam", "smoother"];
+
+    /// Parses a name.
+    ///
+    /// ```
+    /// use metapf::slam::config::Algorithm;
+    /// assert_eq!(Algorithm::from_name("fastslam2")?, Algorithm::FastSlam2);
+    /// assert!(Algorithm::from_name("fastslam3").unwrap_err().to_string().contains("ekf-slam"));
+    /// # Ok::<(), metapf::Error>(())
+    /// ```
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "fastslam1" => Ok(Self::FastSlam1),
+            "fastslam2" => Ok(Self::FastSlam2),
+            "ekf-slam" => Ok(Self::EkfSlam),
+            "smoother" => Ok(Self::Smoother),
+            _ => Err(Error::config(
+                "algorithm",
+                format!(
+                    "unknown algorithm `{name}`; known: {}",
+                    Self::NAMES.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// The serde name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::FastSlam1 => "fastslam1",
+            Self::FastSlam2 => "fastslam2",
+            Self::EkfSlam => "ekf-slam",
+            Self::Smoother => "smoother",
+        }
+    }
+}
+
+/// Filter settings. Every field has a default (serde fills missing ones):
+/// 100 particles, seed 0, resample below `0.75 · N`, systematic resampling,
+/// known association, no optimiser, copy-on-write tree store, search box
+/// ± 3σ, and the default reading of each switch of
+/// [`crate::slam::readings`].
+#[derive(Serialize, Deserialize, Clone, Debug)]
+#[serde(default, deny_unknown_fields)]
+pub struct SlamConfig {
+    /// Number of particles `M` (FastSLAM).
+    pub particles: usize,
+    /// Seed of the filter's random streams (the data have their own).
+    pub seed: u64,
+    /// Resample when `N_eff < ess_threshold · M` (a fraction in [0, 1]).
+    pub ess_threshold: f64,
+    /// The resampling scheme.
+    pub resampler: ResamplerKind,
+    /// Data association.
+    pub association: Association,
+    /// The optimiser stage (FastSLAM 2.0): `None` is the plain filter.
+    pub optimizer: Option<Box<dyn WeightOptimizer>>,
+    /// Landmark storage.
+    pub store: StoreKind,
+    /// Half-width `k` of the optimiser's search box, "proposal mean ± k·σ"
+    /// per genome dimension (eqs. 9 and 16), σ from the refined proposal
+    /// covariance; default 3 ([`crate::optim::DEFAULT_BOX_SIGMAS`]).
+    pub box_sigmas: f64,
+    /// Reading: where the optimiser runs, before the map update (default)
+    /// or after it (Algorithm 1's order).
+    pub optimizer_order: OptimizerOrder,
+    /// Reading: the covariance of the optimiser's objective, `R` as eq. 21
+    /// prints it (default), `Sf`, or `Sf` plus the motion prior (MAP).
+    pub fitness_covariance: FitnessCovariance,
+    /// Reading: resample when `N_eff < ess_threshold · M` (default) or after
+    /// every optimisation (every epoch that re-observed a landmark).
+    pub resample: ResampleRule,
+    /// Reading: the scored estimate, the weighted particle mean (default)
+    /// or the plain mean of eq. 22.
+    pub estimate: ScoredEstimate,
+}
+
+impl Default for SlamConfig {
+    fn default() -> Self {
+        Self {
+            particles: 100,
+            seed: 0,
+            ess_threshold: 0.75,
+            resampler: ResamplerKind::Systematic,
+            association: Association::Known,
+            optimizer: None,
+            store: StoreKind::Tree,
+            box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
+            optimizer_order: OptimizerOrder::default(),
+            fitness_covariance: FitnessCovariance::default(),
+            resample: ResampleRule::default(),
+            estimate: ScoredEstimate::default(),
+        }
+    }
+}
+
+impl SlamConfig {
+    /// Checks every field (errors name it), including the optimiser's.
+    ///
+    /// ```
+    /// use metapf::slam::config::SlamConfig;
+    /// let bad = SlamConfig { particles: 0, ..SlamConfig::default() };
+    /// assert!(bad.validate().unwrap_err().to_string().contains("particles"));
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(Error::config(
+                "particles",
+                "need at least one particle, got 0",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.ess_threshold) {
+            return Err(Error::config(
+                "ess_threshold",
+                format!(
+                    "a fraction of the particle count in [0, 1], got {}",
+                    self.ess_threshold
+                ),
+            ));
+        }
+        self.association.validate()?;
+        crate::optim::validate_box_sigmas("box_sigmas", self.box_sigmas)?;
+        if let Some(o) = &self.optimizer {
+            o.validate()?;
+        }
+        Ok(())
+    }
+}
