@@ -22,7 +22,7 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::optim::de::DeConfig;
 use metapf::optim::{WeightOptimizer, presets};
-use metapf::slam::fastslam::{FastSlam, Version};
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::largemap::Corridor;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::map::Map;
@@ -65,7 +65,7 @@ fn loop_bench(c: &mut Criterion) {
 /// The filter after the first half of `log`, and the index of the next
 /// observation event.
 fn halfway<S: LandmarkStore>(log: &SlamLog, cfg: &SlamConfig) -> (FastSlam<S>, usize) {
-    let mut f = FastSlam::<S>::new(Version::Two, log, cfg).expect("filter");
+    let mut f = FastSlam::<S>::new(Algorithm::FastSlam2, log, cfg).expect("filter");
     let half = log.events.len() / 2;
     let mut k = 0;
     while k < half || !matches!(log.events[k], Event::Observe { ref z } if !z.is_empty()) {
@@ -122,7 +122,7 @@ fn store_case<S: LandmarkStore>(n: usize) -> (FastSlam<S>, Vec<Event>) {
         ess_threshold: 1.0,
         ..SlamConfig::default()
     };
-    let mut f = FastSlam::<S>::new(Version::Two, &log, &cfg).expect("filter");
+    let mut f = FastSlam::<S>::new(Algorithm::FastSlam2, &log, &cfg).expect("filter");
     f.set_prior_map(&c.prior_map::<S>(&map, 0.01));
     (f, log.events)
 }

@@ -21,7 +21,8 @@ mod cli;
 
 use clap::{Parser, ValueEnum};
 use metapf::Result;
-use metapf::slam::fastslam::{FastSlam, Version};
+use metapf::slam::config::Algorithm;
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::largemap::Corridor;
 use metapf::slam::run::SlamConfig;
 use metapf::slam::sim::{SimConfig, simulate};
@@ -62,7 +63,7 @@ fn drive<S: LandmarkStore>(args: &Args) -> Result<(u32, f64, usize)> {
         ess_threshold: 1.0,
         ..SlamConfig::default()
     };
-    let mut filter = FastSlam::<S>::new(Version::Two, &log, &cfg)?;
+    let mut filter = FastSlam::<S>::new(Algorithm::FastSlam2, &log, &cfg)?;
     filter.set_prior_map(&corridor.prior_map::<S>(&map, 0.01));
     let start = Instant::now();
     for event in &log.events {

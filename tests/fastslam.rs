@@ -6,8 +6,8 @@ mod slam_common;
 
 use approx::assert_abs_diff_eq;
 use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::fastslam::feature::{init_landmark, is_pd2, update_landmark};
-use metapf::slam::fastslam::{FastSlam, Version};
 use metapf::slam::log::{Event, Measurement, SlamLog};
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
 use metapf::slam::sim::SimConfig;
@@ -60,7 +60,7 @@ fn noise_free_estimates_equal_the_truth() {
     // again ends with a smaller covariance than with its update switched off
     // (the update's numbers are pinned by tests/oracle_landmark.rs).
     let off = update_switched_off(&log);
-    for version in [Version::One, Version::Two] {
+    for version in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
         let mut on_f = FastSlam::<TreeStore>::new(version, &log, &cfg(5, 1)).unwrap();
         let mut off_f = FastSlam::<TreeStore>::new(version, &off, &cfg(5, 1)).unwrap();
         for (a, b) in log.events.iter().zip(&off.events) {
@@ -136,7 +136,7 @@ fn after_resampling_each_particle_updates_only_its_own_map() {
         ess_threshold: 1.0,
         ..cfg(8, 2)
     };
-    let mut f = FastSlam::<TreeStore>::new(Version::One, &log, &c).unwrap();
+    let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam1, &log, &c).unwrap();
     let mut k = 0;
     loop {
         let r = f.process(&log.events[k]).unwrap();
@@ -255,7 +255,7 @@ fn a_new_landmark_follows_the_inverse_observation() {
         landmarks: None,
         initial_pose: Pose::new(1.0, 2.0, 0.5),
     };
-    for v in [Version::One, Version::Two] {
+    for v in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
         let mut f = FastSlam::<TreeStore>::new(v, &log, &cfg(3, 0)).unwrap();
         f.process(&log.events[0]).unwrap();
         for q in f.particles().states() {
@@ -317,17 +317,17 @@ fn a_segment_is_the_same_filter_as_its_events_one_by_one() {
         .build()
         .unwrap();
     let cases = [
-        (Version::One, cfg(50, 2)),
-        (Version::Two, cfg(50, 2)),
+        (Algorithm::FastSlam1, cfg(50, 2)),
+        (Algorithm::FastSlam2, cfg(50, 2)),
         (
-            Version::Two,
+            Algorithm::FastSlam2,
             SlamConfig {
                 association: metapf::slam::run::Association::unknown(),
                 ..cfg(50, 2)
             },
         ),
         (
-            Version::Two,
+            Algorithm::FastSlam2,
             SlamConfig {
                 optimizer: Some(Box::new(Nudge { step: 1e-3 })),
                 ..cfg(50, 2)
@@ -504,9 +504,9 @@ fn no_nan_and_no_non_pd_covariance_over_30_seeds() {
     for seed in 0..30 {
         let log = truncated(&SimConfig::paper(), 100 + seed, 400);
         let alg = if seed % 2 == 0 {
-            Version::Two
+            Algorithm::FastSlam2
         } else {
-            Version::One
+            Algorithm::FastSlam1
         };
         let mut f = FastSlam::<TreeStore>::new(alg, &log, &cfg(8, seed)).unwrap();
         for e in &log.events {

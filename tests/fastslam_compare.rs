@@ -62,10 +62,11 @@ fn fastslam2_resamples_less_than_fastslam1() {
 /// pose Gaussian (1 = the proposal is the motion prior).
 fn proposal_narrowing(sim: &SimConfig, seed: u64, events: usize) -> [f64; 3] {
     use metapf::slam::association::{Associated, associate_known};
-    use metapf::slam::fastslam::{FastSlam, Version, fs2};
+    use metapf::slam::config::Algorithm;
+    use metapf::slam::fastslam::{FastSlam, fs2};
     use metapf::slam::store::TreeStore;
     let log = truncated(sim, seed, events);
-    let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg(10, seed)).unwrap();
+    let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg(10, seed)).unwrap();
     let mut assoc = Associated::default();
     let (mut sum, mut n) = ([0.0; 3], 0.0);
     for e in &log.events {
@@ -268,12 +269,13 @@ fn fastslam2_is_more_accurate_than_fastslam1_with_poor_odometry() {
 #[test]
 #[ignore = "sixty full loops; run with --release -- --ignored"]
 fn full_loops_stay_finite_and_positive_definite() {
+    use metapf::slam::config::Algorithm;
+    use metapf::slam::fastslam::FastSlam;
     use metapf::slam::fastslam::feature::is_pd2;
-    use metapf::slam::fastslam::{FastSlam, Version};
     use metapf::slam::store::{LandmarkStore, TreeStore};
     for seed in 0..30 {
         let log = simulate(&Map::builtin(), &SimConfig::paper(), 200 + seed).unwrap();
-        for v in [Version::One, Version::Two] {
+        for v in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
             let mut f = FastSlam::<TreeStore>::new(v, &log, &cfg(10, seed)).unwrap();
             for e in &log.events {
                 f.process(e).unwrap();

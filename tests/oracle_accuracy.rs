@@ -28,8 +28,9 @@ mod slam_common;
 
 use metapf::num::wrap_angle;
 use metapf::optim::presets;
+use metapf::slam::config::Algorithm;
 use metapf::slam::ekf::{Ekf, UpdateMode};
-use metapf::slam::fastslam::{FastSlam, Version};
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::run::SlamConfig;
 use metapf::slam::sensor::observe;
@@ -78,7 +79,7 @@ fn score(log: &SlamLog, feed: &SlamLog, mut step: impl FnMut(&Event) -> Option<B
     sum / n as f64
 }
 
-fn fastslam(log: &SlamLog, feed: &SlamLog, version: Version, c: &SlamConfig) -> f64 {
+fn fastslam(log: &SlamLog, feed: &SlamLog, version: Algorithm, c: &SlamConfig) -> f64 {
     let mut f = FastSlam::<TreeStore>::new(version, feed, c).unwrap();
     score(log, feed, |e| {
         f.process(e).unwrap();
@@ -126,14 +127,14 @@ fn check(what: &str, filter: impl Fn(&SlamLog, &SlamLog, u64) -> f64) {
 #[test]
 fn fastslam1_fuses_its_observations() {
     check("FastSLAM 1.0", |log, feed, seed| {
-        fastslam(log, feed, Version::One, &cfg(20, seed))
+        fastslam(log, feed, Algorithm::FastSlam1, &cfg(20, seed))
     });
 }
 
 #[test]
 fn fastslam2_fuses_its_observations() {
     check("FastSLAM 2.0", |log, feed, seed| {
-        fastslam(log, feed, Version::Two, &cfg(20, seed))
+        fastslam(log, feed, Algorithm::FastSlam2, &cfg(20, seed))
     });
 }
 
@@ -155,6 +156,6 @@ fn mde_fastslam2_fuses_its_observations() {
             optimizer: Some(Box::new(mde)),
             ..cfg(20, seed)
         };
-        fastslam(log, feed, Version::Two, &c)
+        fastslam(log, feed, Algorithm::FastSlam2, &c)
     });
 }

@@ -1,10 +1,10 @@
-//! The reading switches of FastSLAM (`slam::fastslam::readings`): the
+//! The reading switches of FastSLAM (`slam::readings`): the
 //! default of each reproduces the default configuration bit for bit, and
 //! each other setting changes what it should and nothing else.
 
 mod slam_common;
 
-use metapf::slam::fastslam::{FastSlam, Version};
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::run::{
     Algorithm, FitnessCovariance, OptimizerOrder, ResampleRule, RunResult, ScoredEstimate,
     SlamConfig, run,
@@ -92,8 +92,8 @@ fn after_the_map_update_the_map_is_built_from_the_sampled_pose() {
         optimizer_order: OptimizerOrder::AfterMapUpdate,
         ..cfg(10, 2)
     });
-    let mut a = FastSlam::<TreeStore>::new(Version::Two, &log, &after).unwrap();
-    let mut b = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg(10, 2)).unwrap();
+    let mut a = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &after).unwrap();
+    let mut b = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg(10, 2)).unwrap();
     for e in &log.events {
         let ra = a.process(e).unwrap();
         b.process(e).unwrap();
@@ -132,8 +132,8 @@ fn the_plain_mean_changes_the_estimate_and_not_the_filter() {
         estimate: ScoredEstimate::Plain,
         ..cfg(10, 2)
     };
-    let mut a = FastSlam::<TreeStore>::new(Version::Two, &log, &c).unwrap();
-    let mut b = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg(10, 2)).unwrap();
+    let mut a = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &c).unwrap();
+    let mut b = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg(10, 2)).unwrap();
     let mut differed = false;
     for e in &log.events {
         a.process(e).unwrap();

@@ -15,7 +15,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use super::fastslam::{FastSlam, Version};
+use super::fastslam::FastSlam;
 use super::log::SlamLog;
 use super::store::{FlatStore, LandmarkStore, TreeStore};
 use crate::error::{Error, Result};
@@ -101,26 +101,24 @@ pub struct RunResult {
 pub fn run(alg: &Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     cfg.validate()?;
     log.validate()?;
-    let version = match alg {
-        Algorithm::FastSlam1 => Version::One,
-        Algorithm::FastSlam2 => Version::Two,
+    match alg {
+        Algorithm::FastSlam1 | Algorithm::FastSlam2 => {}
         Algorithm::EkfSlam => return run_ekf_slam(log, cfg),
         Algorithm::Smoother => return run_smoother(log, cfg),
-    };
+    }
     match cfg.store {
-        StoreKind::Tree => run_fastslam::<TreeStore>(*alg, version, log, cfg),
-        StoreKind::Flat => run_fastslam::<FlatStore>(*alg, version, log, cfg),
+        StoreKind::Tree => run_fastslam::<TreeStore>(*alg, log, cfg),
+        StoreKind::Flat => run_fastslam::<FlatStore>(*alg, log, cfg),
     }
 }
 
 fn run_fastslam<S: LandmarkStore>(
     alg: Algorithm,
-    version: Version,
     log: &SlamLog,
     cfg: &SlamConfig,
 ) -> Result<RunResult> {
     let start = Instant::now();
-    let mut f = FastSlam::<S>::new(version, log, cfg)?;
+    let mut f = FastSlam::<S>::new(alg, log, cfg)?;
     let mut path = Vec::with_capacity(log.events.len());
     let mut covs = Vec::with_capacity(log.truth.len());
     // How many truth fixes follow each event (each takes the covariance).

@@ -29,7 +29,8 @@
 //! the result is bit-identical for any number of threads.
 //!
 //! ```
-//! use metapf::slam::fastslam::{FastSlam, Version};
+//! use metapf::slam::config::Algorithm;
+//! use metapf::slam::fastslam::FastSlam;
 //! use metapf::slam::log::Event;
 //! use metapf::slam::map::Map;
 //! use metapf::slam::run::SlamConfig;
@@ -38,7 +39,7 @@
 //!
 //! let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
 //! let cfg = SlamConfig { particles: 5, ..SlamConfig::default() };
-//! let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?;
+//! let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?;
 //! for e in log.events.iter().take(400) {
 //!     f.process(e)?;
 //! }
@@ -69,7 +70,7 @@ use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{purpose, stream};
 use crate::slam::association::{Associated, Association, associate_known, associate_nearest};
-use crate::slam::config::SlamConfig;
+use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 use crate::slam::store::LandmarkStore;
@@ -79,15 +80,6 @@ use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
 use std::sync::Arc;
-
-/// Which FastSLAM.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Version {
-    /// FastSLAM 1.0: poses sampled from the motion model.
-    One,
-    /// FastSLAM 2.0: poses sampled from the observation-refined Gaussian.
-    Two,
-}
 
 /// What one [`FastSlam::process`] call did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -151,7 +143,7 @@ struct Readings {
 
 /// The constants every particle needs in one pass.
 struct Ctx<'a> {
-    version: Version,
+    algorithm: Algorithm,
     vehicle: &'a dyn VehicleModel,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -168,7 +160,7 @@ struct Ctx<'a> {
 /// clones every particle's map (O(1) each with a tree store).
 #[derive(Debug, Clone)]
 pub struct FastSlam<S: LandmarkStore> {
-    version: Version,
+    algorithm: Algorithm,
     vehicle: Arc<dyn VehicleModel>,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -203,9 +195,18 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// A filter for `log`'s vehicle model, `Q`, `R` and initial pose (its
     /// events are fed with [`FastSlam::process`]). Validates `cfg`; the
     /// optimiser stage needs FastSLAM 2.0 (it searches the proposal's box).
-    pub fn new(version: Version, log: &SlamLog, cfg: &SlamConfig) -> Result<Self> {
+    pub fn new(algorithm: Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<Self> {
         cfg.validate()?;
-        if cfg.optimizer.is_some() && version == Version::One {
+        if !matches!(algorithm, Algorithm::FastSlam1 | Algorithm::FastSlam2) {
+            return Err(Error::config(
+                "algorithm",
+                format!(
+                    "{} is not a FastSLAM (fastslam1 or fastslam2); run it with slam::run::run",
+                    algorithm.name()
+                ),
+            ));
+        }
+        if cfg.optimizer.is_some() && algorithm == Algorithm::FastSlam1 {
             return Err(Error::config(
                 "optimizer",
                 "the optimiser stage searches FastSLAM 2.0's proposal box; use fastslam2 (FastSLAM 1.0 has no proposal Gaussian)",
@@ -230,7 +231,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         let n = cfg.particles;
         let set = ParticleSet::new(vec![Particle::new(log.initial_pose); n])?;
         Ok(Self {
-            version,
+            algorithm,
             vehicle: log.vehicle.clone(),
             q: log.q,
             q_sqrt: fs1::sqrt_psd2(&log.q),
@@ -281,9 +282,10 @@ impl<S: LandmarkStore> FastSlam<S> {
         &self.set
     }
 
-    /// Which FastSLAM this is.
-    pub fn version(&self) -> Version {
-        self.version
+    /// Which FastSLAM this is ([`Algorithm::FastSlam1`] or
+    /// [`Algorithm::FastSlam2`]).
+    pub fn algorithm(&self) -> Algorithm {
+        self.algorithm
     }
 
     /// Observation epochs processed so far.
@@ -306,7 +308,8 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// sums its share of the estimates after the controls as it goes).
     ///
     /// ```
-    /// use metapf::slam::fastslam::{FastSlam, Version};
+    /// use metapf::slam::config::Algorithm;
+    /// use metapf::slam::fastslam::FastSlam;
     /// use metapf::slam::map::Map;
     /// use metapf::slam::run::SlamConfig;
     /// use metapf::slam::sim::{simulate, SimConfig};
@@ -315,8 +318,8 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
     /// let cfg = SlamConfig { particles: 40, ..SlamConfig::default() };
     /// let (mut a, mut b) = (
-    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
-    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
+    ///     FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?,
+    ///     FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?,
     /// );
     /// let seg = a.process_segment(&log.events)?;
     /// assert!(seg.report.epoch == Some(0) && seg.estimates.len() == seg.len);
@@ -373,7 +376,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
         let vehicle = self.vehicle.clone();
         let ctx = Ctx {
-            version: self.version,
+            algorithm: self.algorithm,
             vehicle: &*vehicle,
             q: self.q,
             q_sqrt: self.q_sqrt,
@@ -595,12 +598,11 @@ impl Ctx<'_> {
         dt: f64,
         event: u64,
     ) {
-        match self.version {
-            Version::Two => fs2::predict(p, self.vehicle, u, dt, &self.q),
-            Version::One => {
-                let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
-                fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
-            }
+        if self.algorithm == Algorithm::FastSlam1 {
+            let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
+            fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
+        } else {
+            fs2::predict(p, self.vehicle, u, dt, &self.q)
         }
     }
 
@@ -639,7 +641,7 @@ impl Ctx<'_> {
                 &mut w.assoc,
             ),
         }
-        if self.version == Version::One {
+        if self.algorithm == Algorithm::FastSlam1 {
             if !w.assoc.matched.is_empty() {
                 w.dlw = fs1::weight(p, z, &w.assoc.matched, &self.r, &mut w.lin);
                 w.lin_pose = p.pose;
