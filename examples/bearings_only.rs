@@ -9,7 +9,7 @@
 mod cli;
 
 use clap::Parser;
-use metapf::filter::{FilterBuilder, Observer, StepDiagnostics};
+use metapf::filter::{FilterBuilder, Observer, StepReport};
 use metapf::model::library::BearingsOnly;
 use metapf::particles::ParticleSet;
 use metapf::rng::{purpose, stream};
@@ -24,7 +24,7 @@ const PARTICLES: [usize; 2] = [1_000, 4_000];
 struct Positions(Arc<Mutex<Vec<(f64, f64)>>>);
 
 impl Observer<Vector4<f64>> for Positions {
-    fn observe(&mut self, _: &StepDiagnostics, p: &ParticleSet<Vector4<f64>>) {
+    fn observe(&mut self, _: &StepReport, p: &ParticleSet<Vector4<f64>>) {
         let est = (p.weighted_mean(|s| s[0]), p.weighted_mean(|s| s[2]));
         self.0.lock().expect("positions lock").push(est);
     }

@@ -1,34 +1,34 @@
 //! Writing an optimiser of your own: a stochastic hill-climber, defined in
-//! this file, registered under the type tag `hill-climb`, loaded from a
-//! TOML config through `metapf::optim::config` and run inside the UNGM
-//! particle filter (Gordon, Salmond & Smith 1993).
+//! this file on the public per-particle adaptor
+//! ([`metapf::optim::per_particle`]: the loop over particles, their random
+//! streams and boxes, the weight update and the evaluation count come from
+//! there), registered under the type tag `hill-climb`, loaded from TOML
+//! through `metapf::optim::config` and run inside the UNGM particle filter
+//! (Gordon, Salmond & Smith 1993).
 //!
 //! ```text
-//! cargo run --release --example custom_optimizer
+//! cargo run --release --example custom_optimizer [-- --optimizer NAME|FILE]
 //! ```
 //!
 //! Prints the RMSE of the filter's weighted-mean estimate over 20 data
-//! sets (T = 100, N = 200 particles) without and with the hill-climber.
+//! sets (T = 100, N = 200 particles) without and with the optimiser: the
+//! hill-climber by default, or `--optimizer` (a preset name, or a `.toml` /
+//! `.json` optimiser file, which may use `type = "hill-climb"` since this
+//! binary registers it).
 
 #[path = "common/cli.rs"]
 mod cli;
 
 use clap::Parser;
-use metapf::filter::FilterBuilder;
-use metapf::model::library::Ungm;
 use metapf::optim::config::from_toml_str;
-use metapf::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
-};
-use metapf::rng::{purpose, stream};
-use metapf::{Error, Result};
+use metapf::optim::prelude::*;
+use metapf::rng::purpose;
 use rand::RngExt;
 use rand_distr::StandardNormal;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// For each particle: `steps` times, propose `x + N(0, (step_size·width)²)`
-/// within the particle's box and keep it when its objective is no worse.
+/// per gene (repaired into the particle's box) and keep it when its
+/// objective is no worse.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct HillClimb {
@@ -72,45 +72,18 @@ impl WeightOptimizer for HillClimb {
     fn optimize(
         &mut self,
         problem: &dyn GenomeProblem,
-        mut pop: Population<'_>,
+        pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        let d = problem.dim();
-        // one random stream per particle and step: same result for any thread count
-        let results: Vec<(f64, bool)> = pop
-            .genomes
-            .par_chunks_mut(d)
-            .enumerate()
-            .map(|(i, x)| {
-                let mut rng = stream(ctx.seed, &[purpose::OPTIMISE, ctx.step, i as u64]);
-                let (mut lo, mut hi) = (vec![0.0; d], vec![0.0; d]);
-                problem.bounds(i, &mut lo, &mut hi);
-                let mut fx = problem.objective(i, x);
-                let mut cand = x.to_vec();
-                let mut moved = false;
-                for _ in 0..self.steps {
-                    for j in 0..d {
-                        let step =
-                            self.step_size * (hi[j] - lo[j]) * rng.sample::<f64, _>(StandardNormal);
-                        cand[j] = (x[j] + step).clamp(lo[j], hi[j]);
-                    }
-                    let fc = problem.objective(i, &cand);
-                    if fc <= fx {
-                        x.copy_from_slice(&cand);
-                        fx = fc;
-                        moved = true;
-                    }
+        per_particle(problem, pop, ctx, self.weight_update, |w| {
+            for _ in 0..self.steps {
+                let f = w.propose(|_, x, width, rng| {
+                    x + self.step_size * width * rng.sample::<f64, _>(StandardNormal)
+                });
+                if f <= w.fx() {
+                    w.accept();
                 }
-                (fx, moved)
-            })
-            .collect();
-        let finals: Vec<f64> = results.iter().map(|r| r.0).collect();
-        self.weight_update.apply(&mut pop, &finals);
-        Ok(OptimReport {
-            generations: self.steps,
-            evaluations: results.len() * (self.steps + 1),
-            moved: results.iter().filter(|r| r.1).count(),
-            ..Default::default()
+            }
         })
     }
 }
@@ -127,19 +100,29 @@ fn rmse(a: &[f64], b: &[f64]) -> f64 {
 
 /// Command line of the example.
 #[derive(Debug, Parser)]
-#[command(
-    about = "A user-defined weight optimiser read from TOML and run in a filter (no options)"
-)]
-struct Args {}
-
-fn main() -> std::process::ExitCode {
-    let Args {} = Args::parse();
-    cli::exit(app())
+#[command(about = "A user-defined weight optimiser read from TOML and run in a filter")]
+struct Args {
+    /// The optimiser to run instead of the built-in hill-climber: a preset
+    /// name or a `.toml` / `.json` optimiser file (`type = "hill-climb"`
+    /// works: this binary registers it).
+    #[arg(long)]
+    optimizer: Option<String>,
 }
 
-fn app() -> Result<()> {
-    let optimizer = from_toml_str(CONFIG)?; // deserialised and validated
-    println!("loaded `{}` from TOML:{CONFIG}", optimizer.name());
+fn main() -> std::process::ExitCode {
+    cli::exit(app(Args::parse()))
+}
+
+fn app(args: Args) -> Result<()> {
+    let optimizer = match &args.optimizer {
+        Some(arg) => cli::optimizer(arg)?
+            .ok_or_else(|| Error::config("optimizer", "`none` leaves nothing to compare"))?,
+        None => from_toml_str(CONFIG)?, // deserialised and validated
+    };
+    match &args.optimizer {
+        Some(arg) => println!("loaded `{}` from {arg}", optimizer.name()),
+        None => println!("loaded `{}` from TOML:{CONFIG}", optimizer.name()),
+    }
     // a config error names its field, through the same loader
     let bad = from_toml_str("type = \"hill-climb\"\nsteps = 0").unwrap_err();
     println!("a bad config is an error: {bad}\n");
@@ -174,7 +157,8 @@ fn app() -> Result<()> {
     );
     println!("  bootstrap filter           {plain:.4}");
     println!(
-        "  with hill-climb stage      {climbed:.4}   ({:.1}% of particles moved per step)",
+        "  with {:<22}{climbed:.4}   ({:.1}% of particles moved per step)",
+        optimizer.name(),
         100.0 * moved_share
     );
     println!(
@@ -184,7 +168,7 @@ fn app() -> Result<()> {
         "   corrects for it: on UNGM's bimodal likelihood it can make the filter worse, not better)"
     );
     println!(
-        "\ncustom_optimizer: runs={runs} t={t_len} n={n} rmse_plain={plain:.4} rmse_hill_climb={climbed:.4} moved_share={moved_share:.3}"
+        "\ncustom_optimizer: runs={runs} t={t_len} n={n} rmse_plain={plain:.4} rmse_optimised={climbed:.4} moved_share={moved_share:.3}"
     );
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! classic functions at D = 10 with equal evaluation budgets.
 //!
 //! ```text
-//! cargo run --release --example strategies [-- --seeds 30 --budget 50000]
+//! cargo run --release --example strategies [-- --seeds 30 --budget 50000 --optimizer NAME|FILE]
 //! ```
 //!
 //! Every row runs the same engine (`metapf::optim::minimize`) with NP = 30
@@ -12,7 +12,9 @@
 //! setting under which all seven converge on the sphere); `mde-fastslam2`
 //! is the paper's set (18a–18c with the F1/F2, CR1/CR2 pools, selection
 //! over 50 generations) at NP = 30; `mde-all` puts the seven strategies
-//! with F = 0.7, CR = 0.5 under the same selection rule.
+//! with F = 0.7, CR = 0.5 under the same selection rule. `--optimizer` adds
+//! a row for any optimiser that minimises plain functions (a preset name or
+//! a `.toml` / `.json` optimiser file), run at its own `NP`.
 
 #[path = "common/cli.rs"]
 mod cli;
@@ -80,6 +82,10 @@ struct Args {
     /// Objective evaluations per run (the initial population included).
     #[arg(long, default_value_t = 50_000, value_parser = cli::positive)]
     budget: usize,
+    /// Add a row for this optimiser (at its own NP): a preset name or a
+    /// `.toml` / `.json` optimiser config file.
+    #[arg(long)]
+    optimizer: Option<String>,
 }
 
 fn mean_std(v: &[f64]) -> (f64, f64) {
@@ -95,6 +101,22 @@ fn main() -> std::process::ExitCode {
 
 fn app(args: Args) -> metapf::Result<()> {
     let (seeds, budget) = (args.seeds as u64, args.budget);
+    let extra = match &args.optimizer {
+        Some(arg) => cli::optimizer(arg)?,
+        None => None,
+    };
+    let built = rows();
+    let mut table: Vec<(String, &dyn Minimizer)> =
+        built.iter().map(|(l, o)| (l.clone(), o.as_ref())).collect();
+    if let Some(o) = &extra {
+        let m = o.as_minimizer().ok_or_else(|| {
+            metapf::Error::config(
+                "optimizer",
+                format!("`{}` does not minimise plain functions", o.name()),
+            )
+        })?;
+        table.push((format!("{} (NP {})", o.name(), m.population_size()), m));
+    }
 
     let functions: [(&str, &(dyn Objective<f64> + Sync), f64); 4] = [
         ("sphere", &Sphere, 100.0),
@@ -114,13 +136,13 @@ fn app(args: Args) -> metapf::Result<()> {
     }
     println!();
     let mut best: Vec<(f64, String)> = vec![(f64::INFINITY, String::new()); functions.len()];
-    for (label, opt) in rows() {
+    for (label, opt) in table {
         print!("{label:<30}");
         for (k, (_, f, half)) in functions.iter().enumerate() {
             let bounds = [(-half, *half); D];
             let finals: Vec<f64> = (0..seeds)
                 .into_par_iter()
-                .map(|seed| minimize(opt.as_ref(), *f, &bounds, seed, budget).map(|m| m.value))
+                .map(|seed| minimize(opt, *f, &bounds, seed, budget).map(|m| m.value))
                 .collect::<metapf::Result<_>>()?;
             let (m, s) = mean_std(&finals);
             print!(" {:>22}", format!("{m:.3e} ± {s:.1e}"));

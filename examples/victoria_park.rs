@@ -6,6 +6,7 @@
 //! cargo run --release --example victoria_park -- --data DIR [--particles N]
 //!     [--de-particles N] [--seconds S] [--svg FILE] [--g-max G] [--patience P]
 //!     [--filters dr,fs1,fs2,de,mde,ekf] [--seed S] [--raw-gps]
+//!     [--optimizer NAME|FILE]
 //! ```
 //!
 //! `DIR` holds `inputs.dat`, `measurements.dat`, `gps.dat` (default
@@ -20,7 +21,9 @@
 //! - unknown association with the parameters of [`victoria::association`];
 //! - DE-FastSLAM and MDE-FastSLAM 2.0: the paper's presets (NP = 10,
 //!   `G_max = 1000`, per-particle populations), with `--g-max` / `--patience`
-//!   to shorten them (1000 generations per scan for 7,000 scans is slow).
+//!   to shorten them (1000 generations per scan for 7,000 scans is slow);
+//! - `--optimizer` adds FastSLAM 2.0 with any optimiser (a preset name or a
+//!   `.toml` / `.json` optimiser file) at `--de-particles` particles.
 //!
 //! Each estimated path is aligned to the GPS fixes by a rigid 2-D fit
 //! ([`aligned_error`]) before its RMSE and maximum error are taken. The table
@@ -80,12 +83,16 @@ struct Args {
     /// Keep the GPS spikes in the truth (see `LogConfig::gps_spike_speed`).
     #[arg(long)]
     raw_gps: bool,
+    /// Also run FastSLAM 2.0 with this optimiser (at `--de-particles`): a
+    /// preset name or a `.toml` / `.json` optimiser config file.
+    #[arg(long)]
+    optimizer: Option<String>,
 }
 
 /// One row of the table, with what the SVG needs.
 struct Row {
     key: &'static str,
-    name: &'static str,
+    name: String,
     particles: Option<usize>,
     outcome: Result<Outcome, String>,
 }
@@ -122,6 +129,11 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         .into());
     }
 
+    // a bad optimiser name or file fails before the data are read
+    let extra = match &args.optimizer {
+        Some(arg) => cli::optimizer(arg)?,
+        None => None,
+    };
     let t0 = Instant::now();
     let vp = VictoriaPark::load(&args.data)?;
     let cfg = LogConfig {
@@ -203,7 +215,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         let est: Vec<_> = dr.estimates.iter().map(xy).collect();
         rows.push(Row {
             key: "dr",
-            name: "dead reckoning",
+            name: "dead reckoning".into(),
             particles: None,
             outcome: aligned_error(&est, &gps)
                 .map(|err| Outcome {
@@ -218,12 +230,22 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                 .map_err(|e| e.to_string()),
         });
     }
-    let filters: Vec<(&str, &str, Algorithm, SlamConfig)> = vec![
-        ("fs1", "FastSLAM 1.0", Algorithm::FastSlam1, base.clone()),
-        ("fs2", "FastSLAM 2.0", Algorithm::FastSlam2, base.clone()),
+    let mut filters: Vec<(&str, String, Algorithm, SlamConfig)> = vec![
+        (
+            "fs1",
+            "FastSLAM 1.0".into(),
+            Algorithm::FastSlam1,
+            base.clone(),
+        ),
+        (
+            "fs2",
+            "FastSLAM 2.0".into(),
+            Algorithm::FastSlam2,
+            base.clone(),
+        ),
         (
             "de",
-            "DE-FastSLAM",
+            "DE-FastSLAM".into(),
             Algorithm::FastSlam2,
             SlamConfig {
                 particles: args.de_particles,
@@ -233,7 +255,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         ),
         (
             "mde",
-            "MDE-FastSLAM 2.0",
+            "MDE-FastSLAM 2.0".into(),
             Algorithm::FastSlam2,
             SlamConfig {
                 particles: args.de_particles,
@@ -241,10 +263,26 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                 ..base.clone()
             },
         ),
-        ("ekf", "EKF-SLAM", Algorithm::EkfSlam, base.clone()),
+        ("ekf", "EKF-SLAM".into(), Algorithm::EkfSlam, base.clone()),
     ];
+    if let Some(opt) = extra {
+        let cfg = SlamConfig {
+            particles: args.de_particles,
+            optimizer: Some(opt),
+            ..base.clone()
+        };
+        filters.push((
+            "opt",
+            format!(
+                "FS2 + {}",
+                cfg.optimizer.as_ref().map_or(String::new(), |o| o.name())
+            ),
+            Algorithm::FastSlam2,
+            cfg,
+        ));
+    }
     for (key, name, alg, cfg) in filters {
-        if !wanted.contains(&key) {
+        if !wanted.contains(&key) && key != "opt" {
             continue;
         }
         let particles = (alg != Algorithm::EkfSlam).then_some(cfg.particles);
@@ -280,7 +318,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             particles,
             outcome,
         });
-        eprintln!("{name} done");
+        eprintln!("{} done", rows.last().map_or("", |r: &Row| r.name.as_str()));
     }
 
     println!(
@@ -339,7 +377,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     // a filter that failed makes the run fail, after the table is printed
     match rows
         .iter()
-        .find_map(|r| r.outcome.as_ref().err().map(|e| (r.name, e)))
+        .find_map(|r| r.outcome.as_ref().err().map(|e| (&r.name, e)))
     {
         Some((name, e)) => Err(format!("{name}: {e}").into()),
         None => Ok(()),

@@ -47,6 +47,7 @@ pub mod kalman;
 pub mod metrics;
 pub mod model;
 pub mod num;
+pub mod observe;
 pub mod optim;
 mod par;
 pub mod particles;

@@ -9,7 +9,8 @@ use metapf::optim::de::strategy::Rand1;
 use metapf::optim::de::{DeConfig, Evolver, MdeConfig, StrategyEntry, StrategyPlan};
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::optim::{
-    GenomeProblem, Limits, OptimReport, Population, SearchPopulation, StepContext, WeightOptimizer,
+    GenomeProblem, Limits, OptimReport, Population, SearchPopulation, StepContext, Termination,
+    WeightOptimizer,
 };
 use metapf::rng::stream;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
@@ -18,8 +19,9 @@ use serde::{Deserialize, Serialize};
 use slam_common::{cfg, truncated};
 use std::sync::{Arc, Mutex};
 
-/// Everything a step reported, with the skipped count taken out (the one
-/// field allowed to differ), and the skipped count.
+/// Everything a step reported, with the skipped count and the fixed-point
+/// terminations taken out (what may differ, see [`as_if_computed`]), and
+/// the skipped count.
 type Calls = Arc<Mutex<Vec<(String, usize)>>>;
 
 /// DE or MDE, recording each step's report (and MDE's per-population
@@ -51,7 +53,7 @@ impl WeightOptimizer for Spy {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        let (mut r, selection) = match (&mut self.de, &mut self.mde) {
+        let (r, selection) = match (&mut self.de, &mut self.mde) {
             (Some(de), _) => (de.optimize(p, pop, ctx)?, String::new()),
             (_, Some(mde)) => {
                 let r = mde.optimize(p, pop, ctx)?;
@@ -59,19 +61,34 @@ impl WeightOptimizer for Spy {
             }
             _ => unreachable!(),
         };
-        let skipped = r.skipped_generations;
-        r.skipped_generations = 0;
+        let mut shown = r.clone();
+        as_if_computed(&mut shown);
         self.calls
             .lock()
             .unwrap()
-            .push((format!("{r:?} {selection}"), skipped));
-        r.skipped_generations = skipped;
+            .push((format!("{shown:?} {selection}"), r.skipped_generations));
         Ok(r)
+    }
+}
+
+/// What a report says with the exit off: nothing skipped, and a search
+/// that stopped at a fixed point ran its `G_max` generations (the runs
+/// here have no early stop, so that is how every search ends).
+fn as_if_computed(r: &mut OptimReport) {
+    r.skipped_generations = 0;
+    let counts = std::mem::take(&mut r.termination);
+    for (t, n) in counts {
+        assert!(
+            matches!(t, Termination::FixedPoint | Termination::MaxGenerations),
+            "{t:?}"
+        );
+        r.count_termination(Termination::MaxGenerations, n);
     }
 }
 
 fn untimed(mut r: RunResult) -> String {
     r.wall_time_s = 0.0;
+    r.optimizer.iter_mut().for_each(as_if_computed);
     serde_json::to_string(&r).unwrap()
 }
 

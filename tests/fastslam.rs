@@ -141,7 +141,7 @@ fn after_resampling_each_particle_updates_only_its_own_map() {
     loop {
         let r = f.process(&log.events[k]).unwrap();
         k += 1;
-        if r.resampled && r.unique.unwrap() < 8 {
+        if r.is_some_and(|r| r.resampled && r.unique_ancestors < 8) {
             break;
         }
     }
@@ -162,9 +162,9 @@ fn after_resampling_each_particle_updates_only_its_own_map() {
         let Event::Observe { z } = &log.events[k] else {
             unreachable!()
         };
-        let r = f.process(&log.events[k]).unwrap();
+        let r = f.process(&log.events[k]).unwrap().expect("an observation");
         k += 1;
-        if !r.reobserved {
+        if !r.reweighted {
             continue;
         }
         assert!(
@@ -172,7 +172,7 @@ fn after_resampling_each_particle_updates_only_its_own_map() {
             "the test needs particles that share a map"
         );
         for (j, p) in f.particles().states().iter().enumerate() {
-            let a = if r.resampled { r.ancestors[j] } else { j };
+            let a = if r.resampled { f.ancestors()[j] } else { j };
             let (pose, lms) = &before[a];
             for (key, lm0) in lms {
                 let mut expect = *lm0;
@@ -342,7 +342,7 @@ fn a_segment_is_the_same_filter_as_its_events_one_by_one() {
         while k < log.events.len() {
             let seg = two.install(|| a.process_segment(&log.events[k..]).unwrap());
             assert!(seg.len >= 1 && seg.estimates.len() == seg.len);
-            epochs += usize::from(seg.report.epoch.is_some());
+            epochs += usize::from(seg.report.is_some());
             for (j, est) in seg.estimates.iter().enumerate() {
                 let rep = one.install(|| b.process(&log.events[k + j]).unwrap());
                 if j + 1 == seg.len {

@@ -2,7 +2,7 @@
 //! error that shrinks with N, thread-count independence, and bad input that
 //! is reported and leaves the filter unchanged.
 
-use metapf::filter::{FilterBuilder, ParticleFilter, StepDiagnostics};
+use metapf::filter::{FilterBuilder, ParticleFilter, StepReport};
 use metapf::kalman::kalman_filter;
 use metapf::model::StateModel;
 use metapf::model::library::LinearGaussian;
@@ -19,7 +19,7 @@ fn data(seed: u64) -> Vec<f64> {
         .1
 }
 
-fn run_lg(n: usize, seed: u64, ys: &[f64]) -> (Vec<StepDiagnostics>, Vec<f64>, f64) {
+fn run_lg(n: usize, seed: u64, ys: &[f64]) -> (Vec<StepReport>, Vec<f64>, f64) {
     let mut pf = FilterBuilder::new(LinearGaussian::default())
         .particles(n)
         .seed(seed)
@@ -101,7 +101,7 @@ fn run_in_pool(
     threads: usize,
     kind: ResamplerKind,
     ys: &[f64],
-) -> (Vec<StepDiagnostics>, Vec<f64>, f64) {
+) -> (Vec<StepReport>, Vec<f64>, f64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

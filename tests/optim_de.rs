@@ -459,7 +459,7 @@ fn mde_in_the_filter_reports_winner_and_per_population_usage() {
     }
     assert_eq!(out.report.generations, 80);
     assert_eq!(out.report.evaluations, 6 * (10 + 80 * 10));
-    assert_eq!(out.report.selected_at, Some(50));
+    assert_eq!(out.report.selected_at(), Some(50));
     assert!(sel.names.contains(out.report.strategy.as_ref().unwrap()));
 }
 
@@ -492,7 +492,7 @@ fn mde_filter_steps_phase_locks_the_winner_until_reset() {
                 Some(2),
                 "selected at the end of filter step 2"
             );
-            assert_eq!(out.report.selected_at, Some(2));
+            assert_eq!(out.report.selected_at(), Some(2));
             assert_eq!(out.report.strategy.as_deref(), Some(sel.names[w].as_str()));
             if let Some(prev) = winner {
                 assert_eq!(prev, w, "the winner is kept");

@@ -80,7 +80,7 @@ fn weighted_particles_stay_properly_weighted() {
         (mean - 0.5).abs() < 0.03 && (var - 0.5).abs() < 0.03,
         "before: {mean0}, {var0}; after: {mean} {var}"
     );
-    let rate = out.report.acceptance_rate.unwrap();
+    let rate = out.report.acceptance_rate().unwrap();
     assert!(rate > 0.2 && rate < 0.9, "acceptance {rate}");
     assert!(out.report.moved > N / 2);
     assert_eq!(out.report.evaluations, N * 6);

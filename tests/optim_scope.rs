@@ -289,7 +289,7 @@ fn optimisers_run_inside_the_ungm_filter() {
             let r = d.optimizer.as_ref().expect("the stage ran");
             assert!(r.evaluations > 0);
             if name == "DE-MC" {
-                let a = r.acceptance_rate.unwrap();
+                let a = r.acceptance_rate().unwrap();
                 assert!(a > 0.0 && a <= 1.0, "{a}");
             }
         }

@@ -97,7 +97,7 @@ fn after_the_map_update_the_map_is_built_from_the_sampled_pose() {
     for e in &log.events {
         let ra = a.process(e).unwrap();
         b.process(e).unwrap();
-        if ra.reobserved {
+        if ra.is_some_and(|r| r.reweighted) {
             let (pa, pb) = (a.particles().states(), b.particles().states());
             for (x, y) in pa.iter().zip(pb) {
                 let (mut ma, mut mb) = (Vec::new(), Vec::new());

@@ -2,41 +2,28 @@
 //! `propose → optimise (optional) → update → resample if ESS < threshold`.
 //!
 //! Weights accumulate between resamplings and are reset to uniform after
-//! one. Each step returns its [`StepDiagnostics`]; [`Observer`]s see every
-//! step without the filter knowing what they collect.
+//! one. Each step returns its [`StepReport`]; [`Observer`]s see every
+//! step without the filter knowing what they collect (the same report and
+//! observers as FastSLAM's, see [`crate::observe`]).
 
 mod genome;
-mod observer;
 mod propose;
 
-pub use observer::{History, Observer};
+pub use crate::observe::{History, Observer, StepReport};
+
+/// The old name of [`StepReport`].
+#[deprecated(since = "0.2.0", note = "renamed StepReport (shared with FastSLAM)")]
+pub type StepDiagnostics = StepReport;
 
 use crate::error::{Error, Result};
 use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
-use crate::optim::{OptimReport, WeightOptimizer};
+use crate::observe::Observers;
+use crate::optim::WeightOptimizer;
 use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{derive_key, purpose, stream};
 use genome::GenomeStage;
 use propose::StepInput;
-
-/// What happened at one filter step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepDiagnostics {
-    /// Time index of the observation just processed (0-based).
-    pub t: usize,
-    /// ESS after the weight update, before any resampling.
-    pub ess: f64,
-    /// Whether the step resampled.
-    pub resampled: bool,
-    /// Distinct ancestors after resampling (`N` when it did not resample).
-    pub unique_ancestors: usize,
-    /// `log p̂(y_t | y_{0:t-1})`: the increment of the marginal-likelihood
-    /// estimate.
-    pub log_likelihood_increment: f64,
-    /// The optimiser's report, when an optimiser ran.
-    pub optimizer: Option<OptimReport>,
-}
 
 /// Builds a [`ParticleFilter`], validating every argument.
 ///
@@ -158,7 +145,7 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
             particles: None,
             t: 0,
             log_likelihood: 0.0,
-            observers: Vec::new(),
+            observers: Observers::default(),
             ancestors: Vec::new(),
             weights: Vec::new(),
             spare_states: Vec::new(),
@@ -189,7 +176,7 @@ pub struct ParticleFilter<M: StateModel, P = Bootstrap> {
     particles: Option<ParticleSet<M::State>>,
     t: usize,
     log_likelihood: f64,
-    observers: Vec<Box<dyn Observer<M::State>>>,
+    observers: Observers<M::State>,
     /// Ancestor indices of the last resampling.
     ancestors: Vec<usize>,
     /// Normalised weights of the last update.
@@ -225,7 +212,7 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
     }
     /// Adds an observer, called after every step.
     pub fn observe(&mut self, observer: Box<dyn Observer<M::State>>) {
-        self.observers.push(observer);
+        self.observers.list().push(observer);
     }
 
     /// Weighted mean of `f(x)` over the current particles; `None` before the
@@ -243,7 +230,7 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
     ///
     /// The hot path allocates nothing in steady state: the new particles are
     /// written into spare buffers that are swapped in only on success.
-    pub fn step(&mut self, y: &M::Obs) -> Result<StepDiagnostics> {
+    pub fn step(&mut self, y: &M::Obs) -> Result<StepReport> {
         let t = self.t;
         if !y.all_finite() {
             return Err(Error::input(
@@ -304,8 +291,9 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
                 .resample(&self.weights, n, &mut rng, &mut self.ancestors);
             unique = unique_count(&self.ancestors, n);
         }
-        let diag = StepDiagnostics {
+        let diag = StepReport {
             t,
+            reweighted: true,
             ess,
             resampled,
             unique_ancestors: unique,
@@ -313,9 +301,7 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
             optimizer: report,
         };
         // observers see the weighted set before resampling
-        for o in &mut self.observers {
-            o.observe(&diag, &set);
-        }
+        self.observers.notify(&diag, &set);
         if resampled {
             set.select_reusing(&self.ancestors, &mut self.resample_buf);
         }
@@ -334,14 +320,14 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
         &mut self,
         ys: &[M::Obs],
         f: F,
-    ) -> Result<(Vec<StepDiagnostics>, Vec<f64>)>
+    ) -> Result<(Vec<StepReport>, Vec<f64>)>
     where
         M::State: 'static,
     {
         let means = std::sync::Arc::new(std::sync::Mutex::new(Vec::with_capacity(ys.len())));
         let sink = means.clone();
-        self.observers.push(Box::new(
-            move |_: &StepDiagnostics, p: &ParticleSet<M::State>| {
+        self.observers.list().push(Box::new(
+            move |_: &StepReport, p: &ParticleSet<M::State>| {
                 sink.lock()
                     .expect("observer lock")
                     .push(p.weighted_mean(&f));
@@ -358,7 +344,7 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
                 }
             }
         }
-        self.observers.pop();
+        self.observers.list().pop();
         result?;
         let means = std::mem::take(&mut *means.lock().expect("observer lock"));
         Ok((diags, means))

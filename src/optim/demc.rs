@@ -28,7 +28,7 @@ use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::optim::search::diff;
 use crate::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
+    GenomeProblem, OptimReport, Population, StepContext, Termination, WeightOptimizer, WeightUpdate,
 };
 use crate::par::prelude::*;
 use crate::rng::{purpose, stream};
@@ -214,15 +214,18 @@ impl WeightOptimizer for DeMcConfig {
             .zip(pop.genomes.chunks(d))
             .filter(|(a, b)| a != b)
             .count();
-        Ok(OptimReport {
+        let mut report = OptimReport {
             generations: self.sweeps,
             evaluations: n * (self.sweeps + 1),
             moved,
-            skipped_generations: 0,
-            strategy: None,
-            selected_at: None,
-            acceptance_rate: Some(accepted as f64 / (n * self.sweeps) as f64),
-        })
+            ..OptimReport::default()
+        };
+        report.count_termination(Termination::Moves, n);
+        report.set_value(
+            "acceptance_rate",
+            accepted as f64 / (n * self.sweeps) as f64,
+        );
+        Ok(report)
     }
 }
 

@@ -98,6 +98,7 @@
 //! let (steps, _) = pf.run(&ys, |x| *x)?;
 //! let report = steps[0].optimizer.as_ref().unwrap();
 //! assert_eq!(report.evaluations, 50 * (10 + 5 * 10)); // initial + G_max·NP per particle
+//! assert_eq!(report.termination, [(Termination::MaxGenerations, 50)]); // all 50 populations ran G_max
 //! # Ok::<(), metapf::Error>(())
 //! ```
 //!
@@ -123,6 +124,21 @@
 //! // per_particle(problem, pop, ctx, WeightUpdate::Fitness, climb)
 //! ```
 //!
+//! **What you get back.** Every call returns an
+//! [`OptimReport`](super::OptimReport): generations, evaluations, the
+//! particles moved, why each search stopped
+//! ([`Termination`](super::Termination): `G_max`, the evaluation budget,
+//! the early stop, a fixed point, or a fixed number of moves for
+//! [`per_particle`]) and the optimiser's own values
+//! ([`OptimReport::set_value`](super::OptimReport::set_value), e.g. an
+//! acceptance rate). Both filters hand it on in their
+//! [`StepReport`](crate::observe::StepReport), to their observers too, and
+//! [`RunResult::optimizer`](crate::slam::run::RunResult::optimizer) keeps
+//! FastSLAM's report of every observation epoch. In FastSLAM 2.0 the
+//! optimiser goes in the same way as in the generic filter:
+//! `FastSlamBuilder::new(&log).optimizer(opt).build::<TreeStore>()?`
+//! ([`crate::slam::fastslam::FastSlamBuilder`]).
+//!
 //! A mutation strategy for the DE engines is smaller still: see
 //! [`super::de::strategy`].
 
@@ -130,7 +146,7 @@ use super::scope::{PopulationSearch, SearchResult, check_shapes};
 use super::search::{
     Limits, PopulationObjective, SearchPopulation, Spent, repair_gene, run_generations,
 };
-use super::{GenomeProblem, OptimReport, Population, StepContext, WeightUpdate};
+use super::{GenomeProblem, OptimReport, Population, StepContext, Termination, WeightUpdate};
 use crate::error::{Error, Result};
 use crate::par::prelude::*;
 use crate::rng::{Rng, purpose, stream};
@@ -221,6 +237,7 @@ impl<T: Evolve> PopulationSearch for T {
             generations: ran.generations,
             evaluations: ran.evaluations,
             skipped: ran.skipped,
+            termination: ran.termination,
             extra: (),
         })
     }
@@ -311,7 +328,8 @@ impl Walker<'_> {
 /// parallel, each from its own random stream, so the result does not
 /// depend on the thread count. The report's `generations` is the most
 /// proposals one particle made, `evaluations` their total (initial
-/// evaluations included), `moved` the particles whose genome changed.
+/// evaluations included), `moved` the particles whose genome changed, and
+/// every particle's termination is [`Termination::Moves`].
 pub fn per_particle<F>(
     problem: &dyn GenomeProblem,
     mut pop: Population<'_>,
@@ -362,6 +380,7 @@ where
         report.generations = report.generations.max(proposals);
         report.evaluations += evaluations;
     }
+    report.count_termination(Termination::Moves, outcomes.len());
     weight_update.apply(&mut pop, &finals);
     Ok(report)
 }

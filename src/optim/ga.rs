@@ -217,6 +217,7 @@ impl PopulationSearch for GaConfig {
             generations: ran.generations,
             evaluations: ran.evaluations,
             skipped: ran.skipped,
+            termination: ran.termination,
             extra: (),
         })
     }

@@ -34,6 +34,7 @@ pub mod objective;
 mod param;
 pub mod presets;
 pub mod pso;
+mod report;
 pub mod scope;
 mod search;
 pub mod testing;
@@ -41,6 +42,7 @@ pub mod testing;
 pub use evolve::{Evolve, Walker, per_particle};
 pub use objective::{Minimizer, Minimum, SearchSummary, minimize};
 pub use param::Param;
+pub use report::{OptimReport, Termination};
 pub use scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
 pub use search::{
     EarlyStop, Limits, PopulationObjective, SearchPopulation, diff, repair_eq16, repair_gene,
@@ -56,8 +58,8 @@ pub mod prelude {
     pub use super::{
         EarlyStop, Evolve, GenomeProblem, Limits, Minimizer, OptimReport, Param, Population,
         PopulationObjective, PopulationSearch, RunSettings, Scope, ScopedOptimizer,
-        SearchPopulation, SearchResult, StepContext, Walker, WeightOptimizer, WeightUpdate, diff,
-        minimize, per_particle, repair_eq16, repair_gene,
+        SearchPopulation, SearchResult, StepContext, Termination, Walker, WeightOptimizer,
+        WeightUpdate, diff, minimize, per_particle, repair_eq16, repair_gene,
     };
     pub use crate::filter::FilterBuilder;
     pub use crate::model::library::Ungm;
@@ -140,31 +142,6 @@ pub struct StepContext {
     pub seed: u64,
     /// The filter step (observation epoch).
     pub step: u64,
-}
-
-/// What one optimisation did.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct OptimReport {
-    /// Generations (iterations) run, the maximum over independent
-    /// populations; generations skipped by DE's exact exit count as run.
-    pub generations: usize,
-    /// Objective evaluations (a skipped generation counts the evaluations
-    /// it would have spent).
-    pub evaluations: usize,
-    /// Generations counted in the runs but not computed, summed over the
-    /// populations: a population that reached a bitwise fixed point skips
-    /// the rest of its generations, with the same result (DE's exact exit,
-    /// see [`de::RunStats`]).
-    #[serde(default)]
-    pub skipped_generations: usize,
-    /// Particles whose genome changed.
-    pub moved: usize,
-    /// Strategy in use at the end (multi-strategy DE), if any.
-    pub strategy: Option<String>,
-    /// Generation (or filter step) at which that strategy was selected.
-    pub selected_at: Option<usize>,
-    /// Acceptance rate of a Metropolis move, if any.
-    pub acceptance_rate: Option<f64>,
 }
 
 /// How the particle weights are set after optimisation.

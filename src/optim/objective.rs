@@ -104,6 +104,8 @@ pub struct SearchSummary {
     /// Of `generations`, those not computed because the population had
     /// reached a fixed point (DE's exact exit, [`crate::optim::de::RunStats`]).
     pub skipped: usize,
+    /// Why the search stopped (`None`: an engine that does not say).
+    pub termination: Option<crate::optim::Termination>,
     /// The strategy in use at the end (DE: the strategy; MDE: the winner).
     pub strategy: Option<String>,
     /// When an MDE winner was chosen (generation count).

@@ -155,6 +155,7 @@ impl PopulationSearch for PsoConfig {
             generations: ran.generations,
             evaluations: ran.evaluations,
             skipped: ran.skipped,
+            termination: ran.termination,
             extra: (),
         })
     }

@@ -15,8 +15,8 @@ use super::search::{
     SearchPopulation,
 };
 use super::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
-    WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, Termination,
+    WeightOptimizer, WeightUpdate,
 };
 use crate::error::{Error, Result};
 use crate::par::prelude::*;
@@ -58,6 +58,8 @@ pub struct SearchResult<X> {
     /// exit when no further generation can change the population; 0 if
     /// the engine has none).
     pub skipped: usize,
+    /// Why the search stopped.
+    pub termination: Termination,
     /// The engine's own record (e.g. MDE's strategy usage).
     pub extra: X,
 }
@@ -179,6 +181,7 @@ impl<T: ScopedOptimizer> Minimizer for T {
             generations: r.generations,
             evaluations: r.evaluations,
             skipped: r.skipped,
+            termination: Some(r.termination),
             strategy,
             selected_at,
         })
@@ -264,7 +267,7 @@ pub fn run_scoped<S: PopulationSearch>(
                     Ok((
                         sp.fitness[b],
                         moved,
-                        (res.generations, res.skipped),
+                        (res.generations, res.skipped, res.termination),
                         initial + res.evaluations,
                         res.extra,
                     ))
@@ -272,11 +275,12 @@ pub fn run_scoped<S: PopulationSearch>(
                 .collect::<Result<Vec<_>>>()?;
             let mut finals = Vec::with_capacity(n);
             let mut extras = Vec::with_capacity(n);
-            for (f, moved, (gens, skipped), evals, extra) in outcomes {
+            for (f, moved, (gens, skipped, stop), evals, extra) in outcomes {
                 finals.push(f);
                 report.moved += usize::from(moved);
                 report.generations = report.generations.max(gens);
                 report.skipped_generations += skipped;
+                report.count_termination(stop, 1);
                 report.evaluations += evals;
                 extras.push(extra);
             }
@@ -302,6 +306,7 @@ pub fn run_scoped<S: PopulationSearch>(
             pop.genomes.copy_from_slice(&sp.genomes);
             report.generations = res.generations;
             report.skipped_generations = res.skipped;
+            report.count_termination(res.termination, 1);
             report.evaluations = initial + res.evaluations;
             (sp.fitness, vec![res.extra])
         }

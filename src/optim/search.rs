@@ -5,6 +5,7 @@
 //! shared by the engines (eq. 16 repair of every gene: an angle gene is
 //! repaired relative to its box centre and wrapped when stored).
 
+use super::Termination;
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::par::prelude::*;
@@ -338,6 +339,8 @@ pub(crate) struct Ran {
     pub(crate) evaluations: usize,
     /// Of `generations`, those not computed (the exact exit).
     pub(crate) skipped: usize,
+    /// Why the run stopped.
+    pub(crate) termination: Termination,
 }
 
 /// The generation loop of every engine (DE, PSO, GA): runs `generation`
@@ -364,6 +367,7 @@ pub(crate) fn run_generations(
         generations: 0,
         evaluations: 0,
         skipped: 0,
+        termination: Termination::MaxGenerations,
     };
     let mut fixed = None;
     while limits.allow(ran.generations, ran.evaluations, cost) {
@@ -380,8 +384,15 @@ pub(crate) fn run_generations(
         }
         ran.generations += 1;
         if stop.end_generation(pop, trace.as_deref_mut()) {
+            ran.termination = Termination::EarlyStop;
             break;
         }
+    }
+    if ran.termination != Termination::EarlyStop && ran.generations < limits.g_max {
+        ran.termination = Termination::MaxEvaluations;
+    }
+    if ran.skipped > 0 {
+        ran.termination = Termination::FixedPoint;
     }
     ran
 }

@@ -20,6 +20,7 @@ use super::log::SlamLog;
 use super::store::{FlatStore, LandmarkStore, TreeStore};
 use crate::error::{Error, Result};
 use crate::metrics::{match_nearest, nees, positioning_error, rmse};
+use crate::optim::OptimReport;
 use crate::slam::fastslam::gauss::pose_delta;
 use crate::slam::vehicle::Pose;
 use nalgebra::{Matrix3, Vector2};
@@ -78,6 +79,12 @@ pub struct RunResult {
     pub pose_spread: Vec<f64>,
     /// Optimiser generations used per observation epoch (0 without one).
     pub generations: Vec<usize>,
+    /// The optimiser's report per observation epoch (evaluations, moved
+    /// particles, termination, its own values such as DE-MC's acceptance
+    /// rate); the default, empty report where no optimiser ran. Empty for
+    /// EKF-SLAM and the smoother.
+    #[serde(default)]
+    pub optimizer: Vec<OptimReport>,
     /// Number of resamplings.
     pub resamples: usize,
     /// The multi-strategy optimiser's strategy at the end, if any.
@@ -130,20 +137,20 @@ fn run_fastslam<S: LandmarkStore>(
     let mut k = 0;
     while k < log.events.len() {
         let seg = f.process_segment(&log.events[k..])?;
-        let rep = seg.report;
-        if let Some(ess) = rep.ess {
-            d.ess.push(ess);
-            d.unique.push(rep.unique.unwrap_or(cfg.particles));
-        }
-        d.resamples += rep.resampled as usize;
-        if rep.epoch.is_some() {
+        if let Some(rep) = seg.report {
+            if rep.reweighted {
+                d.ess.push(rep.ess);
+                d.unique.push(rep.unique_ancestors);
+            }
+            d.resamples += rep.resampled as usize;
             d.spread.push(f.pose_spread());
             let o = rep.optimizer.unwrap_or_default();
             d.generations.push(o.generations);
             if o.strategy.is_some() {
-                d.strategy = o.strategy;
-                d.selected_at = o.selected_at;
+                d.selected_at = o.selected_at();
+                d.strategy = o.strategy.clone();
             }
+            d.optimizer.push(o);
         }
         for (j, est) in seg.estimates.into_iter().enumerate() {
             path.push(est.mean);
@@ -242,6 +249,7 @@ fn finish(
         unique_after_resample: d.unique,
         pose_spread: d.spread,
         generations: d.generations,
+        optimizer: d.optimizer,
         resamples: d.resamples,
         strategy: d.strategy,
         selected_at: d.selected_at,
@@ -273,6 +281,7 @@ struct Diagnostics {
     unique: Vec<usize>,
     spread: Vec<f64>,
     generations: Vec<usize>,
+    optimizer: Vec<OptimReport>,
     resamples: usize,
     strategy: Option<String>,
     selected_at: Option<usize>,

@@ -47,6 +47,8 @@ pub struct RunStats {
     pub evaluations: usize,
     /// Of `generations`, those skipped by the exact exit.
     pub skipped: usize,
+    /// Why the run stopped.
+    pub termination: crate::optim::Termination,
 }
 
 /// Per-strategy facts the generation loop needs, read once.
@@ -432,6 +434,7 @@ impl<'a> Evolver<'a> {
             generations: ran.generations,
             evaluations: ran.evaluations,
             skipped: ran.skipped,
+            termination: ran.termination,
         }
     }
 }

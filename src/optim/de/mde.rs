@@ -247,7 +247,9 @@ impl WeightOptimizer for MdeConfig {
             PhaseUnit::Generations => {
                 if let Some((w, at)) = majority_winner(&usages, n) {
                     report.strategy = Some(names[w].clone());
-                    report.selected_at = at;
+                    if let Some(at) = at {
+                        report.set_value("selected_at", at as f64);
+                    }
                 }
                 None
             }
@@ -268,7 +270,9 @@ impl WeightOptimizer for MdeConfig {
                 }
                 if let Some(w) = acc.winner {
                     report.strategy = Some(names[w].clone());
-                    report.selected_at = acc.selected_at;
+                    if let Some(at) = acc.selected_at {
+                        report.set_value("selected_at", at as f64);
+                    }
                 }
                 Some(acc.clone())
             }

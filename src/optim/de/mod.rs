@@ -216,6 +216,7 @@ impl PopulationSearch for DeSearch {
             generations: s.generations,
             evaluations: s.evaluations,
             skipped: s.skipped,
+            termination: s.termination,
             extra: ev.into_usage(),
         })
     }

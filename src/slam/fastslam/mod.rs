@@ -49,6 +49,7 @@
 //! # Ok::<(), metapf::Error>(())
 //! ```
 
+mod builder;
 pub mod estimate;
 pub mod feature;
 pub mod fs1;
@@ -59,11 +60,15 @@ pub mod problem;
 
 /// The reading switches (moved to [`crate::slam::readings`]).
 pub use crate::slam::readings;
+pub use builder::FastSlamBuilder;
 pub use estimate::PoseEstimate;
 pub use particle::Particle;
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
+pub use crate::observe::{History, Observer, StepReport};
+
+use crate::observe::Observers;
 use crate::optim::{OptimReport, Population, StepContext, WeightOptimizer};
 use crate::par::prelude::*;
 use crate::particles::{ParticleSet, unique_count};
@@ -80,26 +85,6 @@ use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
 use std::sync::Arc;
-
-/// What one [`FastSlam::process`] call did.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct StepReport {
-    /// The observation epoch (0-based) when the event was an observation.
-    pub epoch: Option<u32>,
-    /// Whether some particle re-observed a landmark (weights changed).
-    pub reobserved: bool,
-    /// ESS before resampling, on epochs that re-observed a landmark.
-    pub ess: Option<f64>,
-    /// Whether the set was resampled.
-    pub resampled: bool,
-    /// The ancestors drawn, when resampled (empty otherwise).
-    pub ancestors: Vec<usize>,
-    /// Distinct ancestors after the resampling check (`N` when it did not
-    /// resample), on epochs that re-observed a landmark.
-    pub unique: Option<usize>,
-    /// The optimiser's report, when it ran.
-    pub optimizer: Option<OptimReport>,
-}
 
 /// Per-particle scratch of an observation epoch (buffers reused).
 #[derive(Debug, Clone, Default)]
@@ -128,8 +113,9 @@ pub struct Segment {
     /// The pose estimate after each consumed event (what
     /// [`FastSlam::pose_estimate`] gives after it).
     pub estimates: Vec<PoseEstimate>,
-    /// The observation's report (the default when there was none).
-    pub report: StepReport,
+    /// The observation epoch's report (`None` when there was no
+    /// observation).
+    pub report: Option<StepReport>,
 }
 
 /// The reading switches of [`readings`], as configured.
@@ -189,6 +175,9 @@ pub struct FastSlam<S: LandmarkStore> {
     moments: Vec<Moments>,
     /// Room for the particles of a resampling.
     spare: Vec<Particle<S>>,
+    /// ESS of the current weights.
+    ess: f64,
+    observers: Observers<Particle<S>>,
 }
 
 impl<S: LandmarkStore> FastSlam<S> {
@@ -260,6 +249,8 @@ impl<S: LandmarkStore> FastSlam<S> {
             norm_w: vec![1.0 / n as f64; n],
             moments: Vec::new(),
             spare: Vec::with_capacity(n),
+            ess: n as f64,
+            observers: Observers::default(),
         })
     }
 
@@ -293,8 +284,20 @@ impl<S: LandmarkStore> FastSlam<S> {
         self.epoch
     }
 
-    /// Processes one event of the log.
-    pub fn process(&mut self, event: &Event) -> Result<StepReport> {
+    /// Adds an observer, called after every observation epoch with its
+    /// report and the weighted particles (before resampling).
+    pub fn observe(&mut self, observer: Box<dyn Observer<Particle<S>>>) {
+        self.observers.list().push(observer);
+    }
+
+    /// The ancestors drawn by the last resampling (empty before the first).
+    pub fn ancestors(&self) -> &[usize] {
+        &self.ancestors
+    }
+
+    /// Processes one event of the log; an observation returns its epoch's
+    /// report, a control `None`.
+    pub fn process(&mut self, event: &Event) -> Result<Option<StepReport>> {
         let (_, report) = self.advance(std::slice::from_ref(event), None)?;
         Ok(report)
     }
@@ -322,7 +325,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     ///     FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?,
     /// );
     /// let seg = a.process_segment(&log.events)?;
-    /// assert!(seg.report.epoch == Some(0) && seg.estimates.len() == seg.len);
+    /// assert!(seg.report.unwrap().t == 0 && seg.estimates.len() == seg.len);
     /// for (e, est) in log.events[..seg.len].iter().zip(&seg.estimates) {
     ///     b.process(e)?;
     ///     assert_eq!(b.pose_estimate(), *est);
@@ -332,7 +335,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     pub fn process_segment(&mut self, events: &[Event]) -> Result<Segment> {
         let mut estimates = Vec::new();
         let (len, report) = self.advance(events, Some(&mut estimates))?;
-        if report.epoch.is_some() {
+        if report.is_some() {
             estimates.push(self.pose_estimate());
         }
         Ok(Segment {
@@ -354,7 +357,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         &mut self,
         events: &[Event],
         record: Option<&mut Vec<PoseEstimate>>,
-    ) -> Result<(usize, StepReport)> {
+    ) -> Result<(usize, Option<StepReport>)> {
         let obs = events
             .iter()
             .position(|e| matches!(e, Event::Observe { .. }));
@@ -439,29 +442,25 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
         self.event = obs_event;
         let Some(z) = z else {
-            return Ok((events.len(), StepReport::default()));
+            return Ok((events.len(), None));
         };
-        let report = self.observe(&ctx, z, fused)?;
+        let report = self.observe_epoch(&ctx, z, fused)?;
         self.event += 1;
-        Ok((controls.len() + 1, report))
+        Ok((controls.len() + 1, Some(report)))
     }
 
     /// Steps 2 (weights) to 5 of an observation epoch whose proposal (and,
     /// when `fused`, map update) the particles have done.
-    fn observe(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
+    fn observe_epoch(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
         let epoch = self.epoch;
         self.epoch += 1;
-        let mut report = StepReport {
-            epoch: Some(epoch),
-            ..StepReport::default()
-        };
         if let Some(i) = self.works.iter().position(|w| w.failed) {
             return Err(Error::Degenerate {
                 step: self.event as usize,
                 reason: format!("particle {i}: a pose or innovation covariance is not finite"),
             });
         }
-        report.reobserved = self.works.iter().any(|w| !w.assoc.matched.is_empty());
+        let reobserved = self.works.iter().any(|w| !w.assoc.matched.is_empty());
         self.base.clear();
         self.base.extend_from_slice(self.set.log_weights());
         for (lw, w) in self.set.log_weights_mut().iter_mut().zip(&self.works) {
@@ -469,9 +468,10 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
 
         // 3: the optimiser stage.
-        if report.reobserved && self.optimizer.is_some() {
-            report.optimizer = Some(self.optimise(z, epoch)?);
-        }
+        let optimizer = match reobserved && self.optimizer.is_some() {
+            true => Some(self.optimise(z, epoch)?),
+            false => None,
+        };
 
         // 4: map update, new landmarks, pruning.
         if !fused {
@@ -490,29 +490,45 @@ impl<S: LandmarkStore> FastSlam<S> {
         self.set.check_weights(self.event as usize)?;
 
         // 5: resample.
-        if report.reobserved {
-            self.set.normalize();
+        let n = self.set.len();
+        let mut report = StepReport {
+            t: epoch as usize,
+            reweighted: reobserved,
+            ess: self.ess,
+            resampled: false,
+            unique_ancestors: n,
+            log_likelihood_increment: 0.0,
+            optimizer,
+        };
+        if reobserved {
+            report.log_likelihood_increment = self.set.normalize();
             self.set.normalized_weights_into(&mut self.norm_w);
             // N_eff = 1 / Σ wᵢ² of the normalised weights.
-            let ess = 1.0 / self.norm_w.iter().map(|w| w * w).sum::<f64>();
-            let n = self.set.len();
-            report.ess = Some(ess);
-            report.unique = Some(n);
-            if ess < self.ess_threshold * n as f64 || self.readings.resample == ResampleRule::Always
+            report.ess = 1.0 / self.norm_w.iter().map(|w| w * w).sum::<f64>();
+            if report.ess < self.ess_threshold * n as f64
+                || self.readings.resample == ResampleRule::Always
             {
                 let mut rng = stream(self.seed, &[purpose::RESAMPLE, self.event]);
                 self.resampler
                     .resample(&self.norm_w, n, &mut rng, &mut self.ancestors);
-                self.set.select_reusing(&self.ancestors, &mut self.spare);
-                self.norm_w.fill(1.0 / n as f64);
                 report.resampled = true;
-                report.unique = Some(unique_count(&self.ancestors, n));
-                report.ancestors = self.ancestors.clone();
-            }
-            if self.readings.estimate == ScoredEstimate::Plain {
-                self.norm_w.fill(1.0 / n as f64);
+                report.unique_ancestors = unique_count(&self.ancestors, n);
             }
         }
+        // observers see the weighted set before resampling
+        self.observers.notify(&report, &self.set);
+        if report.resampled {
+            self.set.select_reusing(&self.ancestors, &mut self.spare);
+            self.norm_w.fill(1.0 / n as f64);
+        }
+        if reobserved && self.readings.estimate == ScoredEstimate::Plain {
+            self.norm_w.fill(1.0 / n as f64);
+        }
+        self.ess = if report.resampled {
+            n as f64
+        } else {
+            report.ess
+        };
         Ok(report)
     }
 

@@ -1,0 +1,150 @@
+//! `OptimReport`: the termination reason of every search (G_max, the
+//! evaluation budget, the early stop, DE's exact exit, fixed moves) and the
+//! optimisers' own key–values.
+
+mod optim_common;
+
+use metapf::optim::de::DeConfig;
+use metapf::optim::demc::DeMcConfig;
+use metapf::optim::pso::PsoConfig;
+use metapf::optim::{
+    EarlyStop, GenomeProblem, Limits, Minimizer, OptimReport, SearchPopulation, Termination,
+    presets,
+};
+use metapf::rng::stream;
+use optim_common::{Bowls, run_once};
+
+#[test]
+fn g_max_early_stop_and_fixed_point_are_told_apart() {
+    let problem = Bowls::new(7, 3, 6);
+    let start = problem.starts.clone();
+    let mut pso = PsoConfig {
+        np: 6,
+        g_max: 33,
+        ..Default::default()
+    };
+    let out = run_once(&mut pso, &problem, &start, 1, 0);
+    assert_eq!(out.report.termination, [(Termination::MaxGenerations, 7)]);
+    assert_eq!(
+        out.report.single_termination(),
+        Some(Termination::MaxGenerations)
+    );
+
+    // no generation can improve the best by more than 1e9: every
+    // population stops after its first generation
+    let mut de = DeConfig {
+        g_max: 50,
+        early_stop: Some(EarlyStop {
+            tolerance: 1e9,
+            patience: 1,
+        }),
+        exact_exit: false,
+        ..presets::de_fastslam()
+    };
+    let out = run_once(&mut de, &problem, &start, 1, 0);
+    assert_eq!(out.report.termination, [(Termination::EarlyStop, 7)]);
+    assert_eq!(out.report.generations, 1);
+
+    // a box of width 0: every row is the start, no generation changes
+    // anything, and the exact exit counts the rest without computing it
+    let mut flat = Bowls::new(7, 3, 6);
+    flat.half = 0.0;
+    let mut de = DeConfig {
+        g_max: 50,
+        ..presets::de_fastslam()
+    };
+    let out = run_once(&mut de, &flat, &start, 1, 0);
+    assert_eq!(out.report.termination, [(Termination::FixedPoint, 7)]);
+    assert_eq!(out.report.generations, 50);
+    assert!(out.report.skipped_generations > 0);
+    // without the exit: the same population runs all 50 generations
+    de.exact_exit = false;
+    let out = run_once(&mut de, &flat, &start, 1, 0);
+    assert_eq!(out.report.termination, [(Termination::MaxGenerations, 7)]);
+}
+
+#[test]
+fn an_evaluation_budget_is_a_termination_of_its_own() {
+    let de = presets::de_fastslam(); // NP = 10
+    let d = 2;
+    let mut rng = stream(3, &[1]);
+    let mut pop =
+        SearchPopulation::from_genomes(vec![0.5; 10 * d], vec![-1.0; d], vec![1.0; d], &[false; 2])
+            .unwrap();
+    for r in 1..10 {
+        pop.randomize_row(r, &mut rng);
+    }
+    let mut sphere = |_: usize, g: &[f64]| g.iter().map(|v| v * v).sum::<f64>();
+    pop.evaluate_all(&mut sphere);
+    let limits = Limits {
+        g_max: 100,
+        max_evaluations: Some(35), // room for 3 generations of 10 trials
+        early_stop: None,
+    };
+    let s = de
+        .search_population(&mut pop, &mut sphere, &mut rng, limits, None)
+        .unwrap();
+    assert_eq!((s.generations, s.evaluations), (3, 30));
+    assert_eq!(s.termination, Some(Termination::MaxEvaluations));
+}
+
+/// [`Bowls`] with a flat prior (what the DE-MC move needs).
+struct FlatPrior(Bowls);
+
+impl GenomeProblem for FlatPrior {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn objective(&self, i: usize, g: &[f64]) -> f64 {
+        self.0.objective(i, g)
+    }
+    fn bounds(&self, i: usize, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.bounds(i, lower, upper)
+    }
+    fn log_prior(&self, _: usize, _: &[f64]) -> Option<f64> {
+        Some(0.0)
+    }
+}
+
+#[test]
+fn metropolis_moves_report_their_acceptance_rate_as_a_value() {
+    let problem = FlatPrior(Bowls::new(9, 1, 2));
+    let start = problem.0.starts.clone();
+    let mut demc = DeMcConfig::default();
+    let out = run_once(&mut demc, &problem, &start, 1, 0);
+    assert_eq!(out.report.termination, [(Termination::Moves, 9)]);
+    let rate = out.report.acceptance_rate().unwrap();
+    assert!((0.0..=1.0).contains(&rate));
+    assert_eq!(out.report.values.len(), 1);
+    assert_eq!(out.report.value("acceptance_rate"), Some(rate));
+    assert_eq!(out.report.selected_at(), None);
+}
+
+#[test]
+fn reports_count_terminations_in_order_and_round_trip() {
+    let mut r = OptimReport::default();
+    assert_eq!(r.single_termination(), None);
+    r.count_termination(Termination::FixedPoint, 2);
+    r.count_termination(Termination::MaxGenerations, 3);
+    r.count_termination(Termination::FixedPoint, 1);
+    r.count_termination(Termination::EarlyStop, 0);
+    assert_eq!(
+        r.termination,
+        [
+            (Termination::MaxGenerations, 3),
+            (Termination::FixedPoint, 3)
+        ]
+    );
+    r.set_value("selected_at", 4.0);
+    r.set_value("mine", 0.5);
+    r.set_value("selected_at", 5.0);
+    assert_eq!(r.values.len(), 2);
+    assert_eq!(r.selected_at(), Some(5));
+    let json = serde_json::to_string(&r).unwrap();
+    assert!(json.contains("\"max-generations\""), "{json}");
+    let back: OptimReport = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, r);
+}
