@@ -125,9 +125,9 @@
 //! ```
 //!
 //! **What you get back.** Every call returns an
-//! [`OptimReport`](super::OptimReport): generations, evaluations, the
+//! [`OptimReport`]: generations, evaluations, the
 //! particles moved, why each search stopped
-//! ([`Termination`](super::Termination): `G_max`, the evaluation budget,
+//! ([`Termination`]: `G_max`, the evaluation budget,
 //! the early stop, a fixed point, or a fixed number of moves for
 //! [`per_particle`]) and the optimiser's own values
 //! ([`OptimReport::set_value`](super::OptimReport::set_value), e.g. an
