@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
-pub const BUILTIN: [(&str, &str); 7] = [
+pub const BUILTIN: [(&str, &str); 8] = [
     ("paper", include_str!("../configs/paper.toml")),
     (
         "paper-literal",
@@ -25,6 +25,10 @@ pub const BUILTIN: [(&str, &str); 7] = [
     ),
     ("ablation", include_str!("../configs/ablation.toml")),
     ("readings", include_str!("../configs/readings.toml")),
+    (
+        "readings-two-loops",
+        include_str!("../configs/readings-two-loops.toml"),
+    ),
     ("quick", include_str!("../configs/quick.toml")),
     ("floors", include_str!("../configs/floors.toml")),
     (
@@ -32,6 +36,11 @@ pub const BUILTIN: [(&str, &str); 7] = [
         include_str!("../configs/floors-two-loops.toml"),
     ),
 ];
+
+/// The names of [`BUILTIN`], comma-separated (for messages).
+pub fn builtin_names() -> String {
+    BUILTIN.map(|(n, _)| n).join(", ")
+}
 
 /// Where a config comes from: a built-in name or a file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -43,7 +52,7 @@ pub enum ConfigSource {
 }
 
 impl ConfigSource {
-    /// `paper`, `paper-literal`, `ablation`, `readings`, `quick`, `floors` and
+    /// `paper`, `paper-literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors` and
     /// `floors-two-loops` name the built-in configs; anything
     /// else is a path.
     pub fn parse(s: &str) -> ConfigSource {
@@ -77,11 +86,19 @@ impl ConfigSource {
                 .iter()
                 .find(|(b, _)| b == n)
                 .map(|(_, t)| t.to_string())
-                .ok_or_else(|| Error::config("--config", format!("no built-in config `{n}`"))),
+                .ok_or_else(|| {
+                    Error::config(
+                        "--config",
+                        format!("no built-in config `{n}` (built-in: {})", builtin_names()),
+                    )
+                }),
             ConfigSource::File(p) => std::fs::read_to_string(p).map_err(|e| {
                 Error::file(
                     p.display().to_string(),
-                    format!("cannot read config ({e}); built-in configs: paper, paper-literal, ablation, readings, quick, floors, floors-two-loops"),
+                    format!(
+                        "cannot read config ({e}); built-in configs: {}",
+                        builtin_names()
+                    ),
                 )
             }),
         }

@@ -77,3 +77,67 @@ fn readings_config_runs_end_to_end() {
         }
     }
 }
+
+/// Runs built-in config `name` cheaply (6 particles, 4 m/s, 2 runs) and
+/// returns its records.
+fn run_cheap(name: &str) -> Vec<RunRecord> {
+    let text = paper_repro::config::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .unwrap()
+        .1;
+    let cheap = text
+        .replacen("particles = [10, 50]", "particles = [6]", 1)
+        .replacen("preset = \"paper\"", "preset = \"paper\"\nspeed = 4.0", 1);
+    assert_ne!(cheap, text);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cheap_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("config.toml");
+    std::fs::write(&cfg, cheap).unwrap();
+    let out = dir.join("out");
+    run(&RunOptions {
+        config: ConfigSource::File(cfg),
+        overrides: Overrides {
+            runs: Some(2),
+            ..Overrides::default()
+        },
+        out: out.clone(),
+        threads: Some(2),
+        shard: None,
+        quiet: true,
+        resume: false,
+    })
+    .unwrap();
+    paper_repro::record::read_jsonl::<RunRecord>(&out.join("runs.jsonl")).unwrap()
+}
+
+#[test]
+fn two_loop_reading_runs_on_longer_data() {
+    let two = run_cheap("readings-two-loops");
+    let names: std::collections::BTreeSet<&str> =
+        two.iter().map(|r| r.algorithm.as_str()).collect();
+    assert_eq!(
+        names.into_iter().collect::<Vec<_>>(),
+        ["DE-FastSLAM", "FastSLAM 2.0", "MDE-FastSLAM 2.0"]
+    );
+    assert_eq!(two.len(), 3 * 2);
+    assert!(two.iter().all(|r| r.robot_rmse.is_finite()));
+    // Same base seed, same row names: the one-loop config's FastSLAM 2.0 rows
+    // filter a prefix of the same course; the second loop must change them.
+    let base = paper_repro::config::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "readings")
+        .unwrap()
+        .1;
+    assert!(base.contains("seed = 1\n") && !base.contains("loops ="));
+    let one_fs2: Vec<_> = run_cheap("readings")
+        .into_iter()
+        .filter(|r| r.algorithm == "FastSLAM 2.0")
+        .collect();
+    for r in two.iter().filter(|r| r.algorithm == "FastSLAM 2.0") {
+        let o = one_fs2.iter().find(|o| o.run == r.run).unwrap();
+        assert_eq!(o.data_seed, r.data_seed);
+        assert_ne!(o.robot_rmse.to_bits(), r.robot_rmse.to_bits());
+    }
+}
