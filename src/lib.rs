@@ -52,6 +52,7 @@ mod par;
 pub mod particles;
 pub mod resample;
 pub mod rng;
+pub mod simd;
 pub mod slam;
 
 pub use error::{Error, Result};

@@ -193,18 +193,7 @@ fn run_one(p: &Prepared<'_>, job: &Job, log: &SlamLog) -> Result<(RunRecord, Opt
     let mut cfg = template.clone();
     cfg.particles = job.particles;
     cfg.seed = job.filter_seed;
-    // EKF-SLAM's dense algebra (faer's SIMD kernels) left the worker thread
-    // measurably slower for the jobs that followed on it (DE runs ~4x), so
-    // it runs on a thread of its own; the result is the same.
-    let r = if matches!(alg, Algorithm::EkfSlam) {
-        std::thread::scope(|s| {
-            s.spawn(|| run(alg, log, &cfg))
-                .join()
-                .unwrap_or_else(|e| std::panic::resume_unwind(e))
-        })?
-    } else {
-        run(alg, log, &cfg)?
-    };
+    let r = run(alg, log, &cfg)?;
     let record = record_of(spec.name.clone(), job, &cfg, &r);
     let series = job
         .series

@@ -225,6 +225,8 @@ impl Ekf {
         if obs.is_empty() {
             return Ok(());
         }
+        // faer's kernels leave the upper SIMD state dirty (crate::simd)
+        let _clean = crate::simd::CleanUpperOnDrop;
         let n = self.dim();
         let d = 2 * obs.len();
         let pose = self.pose();

@@ -204,6 +204,8 @@ pub fn solve(g: &Graph, init: Estimate, opts: &SolverOptions) -> Result<Solution
     let mut ne = first;
     let mut iterations = 0;
     loop {
+        // faer's kernels leave the upper SIMD state dirty (crate::simd)
+        let _clean = crate::simd::CleanUpperOnDrop;
         let mut vals = ne.vals.clone();
         vals.extend(ne.diag.iter().map(|d| mu * d));
         let h = SparseColMat::new_from_argsort(symbolic.clone(), &argsort, &vals)
