@@ -53,6 +53,7 @@ mod par;
 pub mod particles;
 pub mod resample;
 pub mod rng;
+pub mod simd;
 pub mod slam;
 
 pub use error::{Error, Result};
