@@ -99,12 +99,15 @@ fn a_duplicated_map_is_never_changed_through_its_copy() {
     // resampling duplicates particle a three times
     let copies: Vec<TreeStore> = (0..3).map(|_| a.clone()).collect();
     let mut b = copies[1].clone();
-    update_landmark(
-        b.get_mut(42).unwrap(),
-        &Pose::new(40.0, -5.0, 0.0),
-        &Vector2::new(5.0, 1.2),
-        &Matrix2::identity(),
-    );
+    b.update(42, |lm| {
+        update_landmark(
+            lm,
+            &Pose::new(40.0, -5.0, 0.0),
+            &Vector2::new(5.0, 1.2),
+            &Matrix2::identity(),
+        )
+    })
+    .unwrap();
     b.remove(7);
     assert_ne!(b.get(42), a.get(42));
     for c in copies.iter().chain(std::iter::once(&a)) {

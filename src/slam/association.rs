@@ -12,6 +12,7 @@
 //!   tentative landmarks so spurious detections do not grow the map without
 //!   bound.
 
+use super::bound::Bound;
 use super::log::Measurement;
 use super::sensor::{innovation, observe, observe_jacobians};
 use super::store::{Landmark, LandmarkStore};
@@ -294,6 +295,26 @@ fn surely_beyond(
         .all(|(m, dir)| far_r(m) || delta.dot(dir) < d * (cos_reach - MARGIN))
 }
 
+/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
+/// with bound `b` may hold one within Mahalanobis² `k / (1 + MARGIN)` of
+/// some measurement of range at most `z_max` seen from `xy`: `false` means
+/// that none can, by the range residual alone.
+///
+/// For a landmark at distance `d` from the pose, `ν_r = z_r − d` and
+/// `S_rr = uᵀ(Pf + Pv_xy)u + R_rr ≤ tr Pf + tr Pv_xy + R_rr` (all three
+/// symmetric positive semi-definite, `tr ≥` the largest eigenvalue), and
+/// `νᵀ S⁻¹ ν ≥ ν_r² / S_rr` (see `surely_beyond`). Every landmark of the
+/// group has `d ≥ D`, the distance from `xy` to the box, and
+/// `S_rr ≤ s = spread + tr Pv_xy + R_rr` with `spread` the group's largest
+/// `tr Pf`; so when `D > (z_max + √(k s)) (1 + MARGIN)` every measurement
+/// has `d − z_r > √(k s) (1 + MARGIN)` and a Mahalanobis² above
+/// `k (1 + MARGIN)²`. `extra = tr Pv_xy + R_rr`. The test keeps a group
+/// whenever a number is not finite (`NaN` compares false).
+fn may_reach(b: &Bound, xy: &Vector2<f64>, z_max: f64, k: f64, extra: f64) -> bool {
+    let reach = (z_max + (k * (b.spread + extra)).sqrt()) * (1.0 + MARGIN);
+    !(b.distance2(xy) > reach * reach)
+}
+
 /// Unknown association of the measurements `z` with `map` from the pose
 /// Gaussian `(xv, pv)` (see the module doc). `gate` and `new_landmark` are
 /// Mahalanobis² thresholds.
@@ -303,7 +324,11 @@ fn surely_beyond(
 /// `surely_beyond`) is skipped without predicting its observation: it could
 /// neither be a candidate nor change whether a measurement is farther than
 /// `new_landmark` from every landmark, so the result is the same as
-/// evaluating every pair.
+/// evaluating every pair. Whole groups of landmarks are skipped the same way
+/// when their [`Bound`] puts all of them out of reach (`may_reach`, through
+/// [`LandmarkStore::for_each_within`]): with a
+/// [`TreeStore`](super::store::TreeStore) only the landmarks near the
+/// vehicle are looked at.
 #[allow(clippy::too_many_arguments)]
 pub fn associate_nearest<S: LandmarkStore>(
     z: &[Measurement],
@@ -330,10 +355,23 @@ pub fn associate_nearest<S: LandmarkStore>(
         Vector2::new(c, s)
     }));
     let dirs = &out.directions;
-    map.for_each(|key, lm| {
+    // The group test needs symmetric covariances (for the trace bounds) and
+    // finite ranges; without them every landmark is looked at.
+    let z_max = z.iter().map(|m| m.range).fold(f64::NEG_INFINITY, f64::max);
+    let group_bound = use_bound
+        && *pv == pv.transpose()
+        && r[(0, 1)] == r[(1, 0)]
+        && z.iter().all(|m| m.range.is_finite());
+    let (xy, extra) = (
+        Vector2::new(xv.x, xv.y),
+        pv[(0, 0)] + pv[(1, 1)] + r[(0, 0)],
+    );
+    let keep = |b: &Bound| !group_bound || may_reach(b, &xy, z_max, k, extra);
+    map.for_each_within(keep, |key, lm| {
         if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, k) {
             return;
         }
+
         let Some((zhat, s_inv)) = predict(lm, xv, pv, r) else {
             return;
         };
@@ -378,6 +416,28 @@ pub fn predicted_visible(pose: &Pose, lm: &Landmark, range: f64) -> bool {
     }
     let z = observe(pose, &lm.mean);
     z[0] < limit && z[1].abs() < VISIBLE_BEARING
+}
+
+/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
+/// with bound `b` may hold one that [`Particle::prune`](super::fastslam::particle::Particle::prune)
+/// changes at epoch `epoch`: a tentative one (created `prune_after` epochs
+/// ago or more, seen fewer than `min_observations` times), or, when
+/// `max_misses > 0`, one that may be [`predicted_visible`] from `pose`
+/// (within 90 % of `range`, with a margin for rounding). `false` means none
+/// is either.
+pub fn may_need_pruning(
+    b: &Bound,
+    pose: &Pose,
+    range: f64,
+    epoch: u32,
+    min_observations: u32,
+    prune_after: u32,
+    max_misses: u32,
+) -> bool {
+    let tentative = epoch.saturating_sub(b.born) >= prune_after && b.seen < min_observations;
+    let limit = VISIBLE_RANGE_FRACTION * range * (1.0 + MARGIN);
+    let near = || !(b.distance2(&Vector2::new(pose.x, pose.y)) > limit * limit);
+    tentative || (max_misses > 0 && near())
 }
 
 #[cfg(test)]

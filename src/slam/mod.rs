@@ -11,6 +11,7 @@ pub mod smoother;
 pub mod vehicle;
 
 pub mod association;
+pub mod bound;
 pub mod fastslam;
 pub mod largemap;
 pub mod run;

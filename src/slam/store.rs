@@ -11,7 +11,12 @@
 //! - **cheap** ([`TreeStore`]): cloning is O(1) (one `Arc` clone), and
 //!   updating `k` landmarks of a map of `N` copies at most `k` root-to-leaf
 //!   paths, O(k log N) (Montemerlo et al.'s "log N FastSLAM").
-//!   [`FlatStore`] clones all `N` landmarks on every duplicate, O(N).
+//!   [`FlatStore`] clones all `N` landmarks on every duplicate, O(N);
+//! - **searchable** ([`TreeStore`]): every subtree carries a [`Bound`] of its
+//!   landmarks (kept exact on every change, shared like the nodes), so
+//!   [`LandmarkStore::for_each_within`] visits only the subtrees a search
+//!   may need — unknown data association and pruning look only at the
+//!   landmarks near the vehicle. [`FlatStore`] visits every landmark.
 //!
 //! ```
 //! use metapf::slam::store::{Landmark, LandmarkStore, TreeStore};
@@ -20,11 +25,12 @@
 //! let mut a = TreeStore::default();
 //! a.insert(3, Landmark::new(Vector2::new(1.0, 2.0), Matrix2::identity(), 0));
 //! let mut b = a.clone(); // resampling: an O(1) copy
-//! b.get_mut(3).unwrap().mean.x = 5.0;
+//! b.update(3, |lm| lm.mean.x = 5.0);
 //! assert_eq!(a.get(3).unwrap().mean.x, 1.0); // the original is untouched
 //! assert_eq!(b.get(3).unwrap().mean.x, 5.0);
 //! ```
 
+use super::bound::Bound;
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -57,6 +63,12 @@ impl Landmark {
             misses: 0,
         }
     }
+
+    /// Its own [`Bound`] (`misses` plays no part).
+    #[inline]
+    pub fn bound(&self) -> Bound {
+        Bound::landmark(&self.mean, &self.cov, self.born, self.seen)
+    }
 }
 
 /// Which [`LandmarkStore`] FastSLAM uses (serde: `tree`, `flat`).
@@ -78,8 +90,9 @@ pub enum StoreKind {
 pub trait LandmarkStore: Clone + Default + Send + Sync + std::fmt::Debug {
     /// The landmark with key `key`, if any.
     fn get(&self, key: usize) -> Option<&Landmark>;
-    /// Mutable access to landmark `key` (copying whatever is shared first).
-    fn get_mut(&mut self, key: usize) -> Option<&mut Landmark>;
+    /// Calls `f` on landmark `key` (copying whatever is shared first) and
+    /// returns its result; `None` (and no copy) when there is no such key.
+    fn update<R>(&mut self, key: usize, f: impl FnOnce(&mut Landmark) -> R) -> Option<R>;
     /// Inserts or replaces landmark `key`.
     fn insert(&mut self, key: usize, lm: Landmark);
     /// Removes landmark `key`, returning it.
@@ -94,8 +107,22 @@ pub trait LandmarkStore: Clone + Default + Send + Sync + std::fmt::Debug {
     fn for_each<F: FnMut(usize, &Landmark)>(&self, f: F);
     /// Calls `f(key, landmark)` for every landmark, in ascending key order,
     /// with mutable access (copying what is shared). Prefer
-    /// [`LandmarkStore::get_mut`] for a few keys.
+    /// [`LandmarkStore::update`] for a few keys.
     fn for_each_mut<F: FnMut(usize, &mut Landmark)>(&mut self, f: F);
+    /// Calls `f(key, landmark)`, in ascending key order, for every landmark
+    /// whose own [`Landmark::bound`] `keep` keeps, and perhaps for others:
+    /// a store may skip a group of landmarks only when `keep` rejects a
+    /// [`Bound`] containing all of them. `keep` must be monotone (see
+    /// [`super::bound`]); the caller still tests each landmark it is given.
+    /// The default visits every landmark.
+    fn for_each_within<K, F>(&self, keep: K, f: F)
+    where
+        K: Fn(&Bound) -> bool,
+        F: FnMut(usize, &Landmark),
+    {
+        let _ = keep;
+        self.for_each(f)
+    }
 }
 
 // ---------------------------------------------------------------- flat
@@ -113,8 +140,8 @@ impl LandmarkStore for FlatStore {
     fn get(&self, key: usize) -> Option<&Landmark> {
         self.slots.get(key).and_then(Option::as_ref)
     }
-    fn get_mut(&mut self, key: usize) -> Option<&mut Landmark> {
-        self.slots.get_mut(key).and_then(Option::as_mut)
+    fn update<R>(&mut self, key: usize, f: impl FnOnce(&mut Landmark) -> R) -> Option<R> {
+        self.slots.get_mut(key).and_then(Option::as_mut).map(f)
     }
     fn insert(&mut self, key: usize, lm: Landmark) {
         if key >= self.slots.len() {
@@ -163,8 +190,17 @@ const MASK: usize = BRANCHING - 1;
 /// `Arc`; `Arc::make_mut` copies a node only while it is shared.
 #[derive(Debug, Clone)]
 enum Node {
-    Inner(Box<[Option<Arc<Node>>; BRANCHING]>),
+    Inner(Box<Inner>),
     Leaf(Box<[Option<Landmark>; BRANCHING]>),
+}
+
+/// An inner node: its children and, beside each, the [`Bound`] of the
+/// child's landmarks (so a search tests a child without loading it).
+#[derive(Debug, Clone)]
+struct Inner {
+    children: [Option<Arc<Node>>; BRANCHING],
+    /// `bounds[j]` is exact for `children[j]` ([`Bound::EMPTY`] for none).
+    bounds: [Bound; BRANCHING],
 }
 
 impl Node {
@@ -172,7 +208,21 @@ impl Node {
         if height == 0 {
             Node::Leaf(Box::new([None; BRANCHING]))
         } else {
-            Node::Inner(Box::new(std::array::from_fn(|_| None)))
+            Node::Inner(Box::new(Inner {
+                children: std::array::from_fn(|_| None),
+                bounds: [Bound::EMPTY; BRANCHING],
+            }))
+        }
+    }
+
+    /// The exact bound of the node's landmarks.
+    fn bound(&self) -> Bound {
+        match self {
+            Node::Leaf(lms) => lms
+                .iter()
+                .flatten()
+                .fold(Bound::EMPTY, |b, lm| b.union(&lm.bound())),
+            Node::Inner(n) => n.bounds.iter().fold(Bound::EMPTY, |b, c| b.union(c)),
         }
     }
 }
@@ -184,14 +234,18 @@ fn slot(key: usize, height: u32) -> usize {
 }
 
 /// A persistent (copy-on-write) radix tree of landmarks keyed by index:
-/// a [`BRANCHING`]-way trie of `Arc` nodes of height ⌈log₁₆ N⌉.
+/// a [`BRANCHING`]-way trie of `Arc` nodes of height ⌈log₁₆ N⌉, each inner
+/// node holding the [`Bound`] of each child's landmarks.
 ///
 /// - `clone`: O(1), the two copies share every node;
 /// - `get`: O(log N);
-/// - `get_mut` / `insert` / `remove`: O(log N) — the root-to-leaf path is
+/// - `update` / `insert` / `remove`: O(log N) — the root-to-leaf path is
 ///   copied (`Arc::make_mut`) only where it is still shared with another
 ///   store, so updating `k` landmarks after a resampling costs O(k log N)
-///   and never changes another particle's map.
+///   and never changes another particle's map; the bounds on the path are
+///   recomputed from their 16 entries (skipped when the landmark's own bound
+///   did not change);
+/// - `for_each_within`: descends only into children whose bound is kept.
 #[derive(Debug, Clone, Default)]
 pub struct TreeStore {
     root: Option<Arc<Node>>,
@@ -199,6 +253,9 @@ pub struct TreeStore {
     height: u32,
     len: usize,
 }
+
+/// What a change did to the bound of the subtree it went through.
+type Changed = Option<Bound>;
 
 impl TreeStore {
     /// Number of keys the current height can hold.
@@ -218,44 +275,79 @@ impl TreeStore {
             self.height += 1;
             if let Some(old) = old {
                 let mut top = Node::empty(self.height);
-                if let Node::Inner(ch) = &mut top {
-                    ch[0] = Some(old);
+                if let Node::Inner(n) = &mut top {
+                    n.bounds[0] = old.bound();
+                    n.children[0] = Some(old);
                 }
                 self.root = Some(Arc::new(top));
             }
         }
     }
 
-    /// The leaf slot of `key`, creating nodes along the way when `create`.
-    fn slot_mut(&mut self, key: usize, create: bool) -> Option<&mut Option<Landmark>> {
+    /// Applies `f` to the leaf slot of `key`, creating the nodes on the way
+    /// when `create` (else `None` on a missing node), and refreshes the
+    /// bounds on the path.
+    fn modify<R>(
+        &mut self,
+        key: usize,
+        create: bool,
+        f: impl FnOnce(&mut Option<Landmark>) -> R,
+    ) -> Option<R> {
         if key >= self.capacity() {
             if !create {
                 return None;
             }
             self.grow_to(key);
         }
-        let mut h = self.height;
         if self.root.is_none() {
             if !create {
                 return None;
             }
-            self.root = Some(Arc::new(Node::empty(h)));
+            self.root = Some(Arc::new(Node::empty(self.height)));
         }
-        let mut node = Arc::make_mut(self.root.as_mut().expect("root exists"));
-        loop {
-            match node {
-                Node::Leaf(lms) => return Some(&mut lms[slot(key, 0)]),
-                Node::Inner(ch) => {
-                    let c = &mut ch[slot(key, h)];
-                    if c.is_none() {
-                        if !create {
-                            return None;
-                        }
-                        *c = Some(Arc::new(Node::empty(h - 1)));
-                    }
-                    node = Arc::make_mut(c.as_mut().expect("child exists"));
-                    h -= 1;
+        let root = self.root.as_mut().expect("root exists");
+        Self::modify_node(root, self.height, key, create, f).map(|(r, _)| r)
+    }
+
+    /// [`TreeStore::modify`] below `node` (at height `h`): the result and,
+    /// when the node's bound may have changed, its new bound.
+    fn modify_node<R>(
+        node: &mut Arc<Node>,
+        h: u32,
+        key: usize,
+        create: bool,
+        f: impl FnOnce(&mut Option<Landmark>) -> R,
+    ) -> Option<(R, Changed)> {
+        match Arc::make_mut(node) {
+            Node::Leaf(lms) => {
+                let s = &mut lms[slot(key, 0)];
+                let before = s.as_ref().map(Landmark::bound);
+                let r = f(s);
+                if s.as_ref().map(Landmark::bound) == before {
+                    return Some((r, None));
                 }
+                let b = lms
+                    .iter()
+                    .flatten()
+                    .fold(Bound::EMPTY, |b, lm| b.union(&lm.bound()));
+                Some((r, Some(b)))
+            }
+            Node::Inner(n) => {
+                let j = slot(key, h);
+                if n.children[j].is_none() {
+                    if !create {
+                        return None;
+                    }
+                    n.children[j] = Some(Arc::new(Node::empty(h - 1)));
+                }
+                let child = n.children[j].as_mut().expect("child exists");
+                let (r, changed) = Self::modify_node(child, h - 1, key, create, f)?;
+                let Some(b) = changed else {
+                    return Some((r, None));
+                };
+                n.bounds[j] = b;
+                let all = n.bounds.iter().fold(Bound::EMPTY, |a, c| a.union(c));
+                Some((r, Some(all)))
             }
         }
     }
@@ -269,8 +361,8 @@ impl TreeStore {
                     }
                 }
             }
-            Node::Inner(ch) => {
-                for (j, c) in ch.iter().enumerate() {
+            Node::Inner(n) => {
+                for (j, c) in n.children.iter().enumerate() {
                     if let Some(c) = c {
                         Self::visit(c, h - 1, base | (j << (BITS * h)), f);
                     }
@@ -279,26 +371,52 @@ impl TreeStore {
         }
     }
 
+    fn visit_within<K, F>(node: &Node, h: u32, base: usize, keep: &K, f: &mut F)
+    where
+        K: Fn(&Bound) -> bool,
+        F: FnMut(usize, &Landmark),
+    {
+        match node {
+            Node::Leaf(_) => Self::visit(node, h, base, f),
+            Node::Inner(n) => {
+                for (j, (c, b)) in n.children.iter().zip(&n.bounds).enumerate() {
+                    if let Some(c) = c
+                        && keep(b)
+                    {
+                        Self::visit_within(c, h - 1, base | (j << (BITS * h)), keep, f);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Visits every landmark mutably and returns the node's new bound.
     fn visit_mut<F: FnMut(usize, &mut Landmark)>(
         node: &mut Arc<Node>,
         h: u32,
         base: usize,
         f: &mut F,
-    ) {
+    ) -> Bound {
         match Arc::make_mut(node) {
             Node::Leaf(lms) => {
+                let mut b = Bound::EMPTY;
                 for (j, lm) in lms.iter_mut().enumerate() {
                     if let Some(lm) = lm {
                         f(base | j, lm);
+                        b = b.union(&lm.bound());
                     }
                 }
+                b
             }
-            Node::Inner(ch) => {
-                for (j, c) in ch.iter_mut().enumerate() {
+            Node::Inner(n) => {
+                let mut all = Bound::EMPTY;
+                for (j, c) in n.children.iter_mut().enumerate() {
                     if let Some(c) = c {
-                        Self::visit_mut(c, h - 1, base | (j << (BITS * h)), f);
+                        n.bounds[j] = Self::visit_mut(c, h - 1, base | (j << (BITS * h)), f);
+                        all = all.union(&n.bounds[j]);
                     }
                 }
+                all
             }
         }
     }
@@ -310,6 +428,21 @@ impl TreeStore {
             (Some(a), Some(b)) => Arc::ptr_eq(a, b),
             _ => false,
         }
+    }
+
+    /// Whether every stored bound equals the bound recomputed from the
+    /// landmarks below it (test helper).
+    pub fn bounds_are_exact(&self) -> bool {
+        fn check(node: &Node) -> bool {
+            match node {
+                Node::Leaf(_) => true,
+                Node::Inner(n) => n.children.iter().zip(&n.bounds).all(|(c, b)| match c {
+                    Some(c) => c.bound() == *b && check(c),
+                    None => *b == Bound::EMPTY,
+                }),
+            }
+        }
+        self.root.as_deref().is_none_or(check)
     }
 }
 
@@ -323,27 +456,26 @@ impl LandmarkStore for TreeStore {
         loop {
             match node {
                 Node::Leaf(lms) => return lms[slot(key, 0)].as_ref(),
-                Node::Inner(ch) => {
-                    node = ch[slot(key, h)].as_deref()?;
+                Node::Inner(n) => {
+                    node = n.children[slot(key, h)].as_deref()?;
                     h -= 1;
                 }
             }
         }
     }
-    fn get_mut(&mut self, key: usize) -> Option<&mut Landmark> {
+    fn update<R>(&mut self, key: usize, f: impl FnOnce(&mut Landmark) -> R) -> Option<R> {
         // Look first, so a miss never copies a shared path.
         self.get(key)?;
-        self.slot_mut(key, false).and_then(Option::as_mut)
+        self.modify(key, false, |s| s.as_mut().map(f)).flatten()
     }
     fn insert(&mut self, key: usize, lm: Landmark) {
-        let s = self.slot_mut(key, true).expect("slot created");
-        if s.replace(lm).is_none() {
+        if self.modify(key, true, |s| s.replace(lm).is_none()) == Some(true) {
             self.len += 1;
         }
     }
     fn remove(&mut self, key: usize) -> Option<Landmark> {
         self.get(key)?;
-        let old = self.slot_mut(key, false).and_then(Option::take);
+        let old = self.modify(key, false, Option::take).flatten();
         if old.is_some() {
             self.len -= 1;
         }
@@ -361,6 +493,15 @@ impl LandmarkStore for TreeStore {
         let h = self.height;
         if let Some(r) = &mut self.root {
             Self::visit_mut(r, h, 0, &mut f);
+        }
+    }
+    fn for_each_within<K, F>(&self, keep: K, mut f: F)
+    where
+        K: Fn(&Bound) -> bool,
+        F: FnMut(usize, &Landmark),
+    {
+        if let Some(r) = &self.root {
+            Self::visit_within(r, self.height, 0, &keep, &mut f);
         }
     }
 }
@@ -389,7 +530,7 @@ mod tests {
             assert_eq!(s.get(k).unwrap().mean.x, k as f64);
         }
         assert!(s.get(1).is_none() && s.get(1 << 40).is_none());
-        assert!(s.get_mut(2).is_none());
+        assert!(s.update(2, |_| ()).is_none());
         // ascending order
         let mut seen = Vec::new();
         s.for_each(|k, l| {
@@ -410,10 +551,10 @@ mod tests {
         assert_eq!(s.len(), keys.len() - 1);
         // copy independence, both directions
         let mut c = s.clone();
-        c.get_mut(70_000).unwrap().mean.x = -1.0;
+        c.update(70_000, |l| l.mean.x = -1.0).unwrap();
         c.insert(9, lm(9.0));
         c.remove(0);
-        s.get_mut(3).unwrap().seen = 7;
+        s.update(3, |l| l.seen = 7).unwrap();
         assert_eq!(s.get(70_000).unwrap().mean.x, 70_000.0);
         assert!(s.get(9).is_none() && s.get(0).is_some());
         assert_eq!(c.get(3).unwrap().seen, 1);
@@ -443,10 +584,83 @@ mod tests {
         assert!(a.shares_root_with(&b));
         // a read-only miss does not copy
         let mut c = a.clone();
-        assert!(c.get_mut(5000).is_none());
+        assert!(c.update(5000, |_| ()).is_none());
         assert!(c.shares_root_with(&a));
-        a.get_mut(10).unwrap().mean.y = 1.0;
+        a.update(10, |l| l.mean.y = 1.0).unwrap();
         assert!(!a.shares_root_with(&b));
         assert_eq!(b.get(10).unwrap().mean.y, -10.0);
+    }
+
+    /// After any sequence of inserts, updates, removals and whole-map
+    /// writes, on a store and on its clones, every bound in the tree is the
+    /// exact bound of the landmarks below it, and a search with a monotone
+    /// predicate visits every landmark the predicate keeps (and only
+    /// landmarks, in key order).
+    #[test]
+    fn tree_bounds_stay_exact_and_searches_miss_nothing() {
+        use crate::rng::stream;
+        use rand::RngExt;
+        let mut rng = stream(21, &[0]);
+        let mut stores = vec![TreeStore::default()];
+        for step in 0..4000 {
+            let i = rng.random_range(0..stores.len());
+            let key = rng.random_range(0..600usize);
+            let mut s = stores[i].clone();
+            match rng.random_range(0..10) {
+                0..=4 => {
+                    let mean =
+                        Vector2::new(rng.random_range(-99.0..99.0), rng.random_range(-99.0..99.0));
+                    let v = rng.random_range(0.01..3.0);
+                    let born = rng.random_range(0..50);
+                    s.insert(key, Landmark::new(mean, Matrix2::identity() * v, born));
+                }
+                5..=6 => {
+                    let (dx, seen) = (rng.random_range(-5.0..5.0), rng.random_range(1..5));
+                    s.update(key, |l| {
+                        l.mean.x += dx;
+                        l.seen = seen;
+                        l.cov *= 0.9;
+                    });
+                }
+                7 => {
+                    s.update(key, |l| l.misses += 1);
+                }
+                8 => {
+                    s.remove(key);
+                }
+                _ => {
+                    if step % 50 == 0 {
+                        s.for_each_mut(|_, l| l.mean.y *= 0.99);
+                    }
+                }
+            }
+            assert!(s.bounds_are_exact(), "step {step}");
+            if stores.len() < 8 {
+                stores.push(s);
+            } else {
+                stores[i] = s;
+            }
+        }
+        for s in &stores {
+            assert!(s.bounds_are_exact());
+            for _ in 0..20 {
+                let c = Vector2::new(rng.random_range(-99.0..99.0), rng.random_range(-99.0..99.0));
+                let r2 = rng.random_range(0.0f64..40.0).powi(2);
+                let keep = |b: &Bound| b.distance2(&c) <= r2 || b.seen < 2;
+                let mut all = Vec::new();
+                s.for_each(|k, l| {
+                    if keep(&l.bound()) {
+                        all.push(k)
+                    }
+                });
+                let mut visited = Vec::new();
+                s.for_each_within(keep, |k, l| {
+                    assert_eq!(s.get(k), Some(l));
+                    visited.push(k)
+                });
+                assert!(visited.windows(2).all(|w| w[0] < w[1]));
+                assert!(all.iter().all(|k| visited.binary_search(k).is_ok()));
+            }
+        }
     }
 }

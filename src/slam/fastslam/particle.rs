@@ -6,7 +6,8 @@ use super::feature::{
     update_linearised,
 };
 use super::gauss::log_normal2;
-use crate::slam::association::predicted_visible;
+use crate::slam::association::{may_need_pruning, predicted_visible};
+use crate::slam::bound::Bound;
 use crate::slam::log::Measurement;
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::Pose;
@@ -91,13 +92,12 @@ impl<S: LandmarkStore> Particle<S> {
         r: &Matrix2<f64>,
         lin: Option<&[Linearised]>,
     ) {
+        let pose = self.pose;
         for (k, &(j, key)) in matched.iter().enumerate() {
-            if let Some(lm) = self.map.get_mut(key) {
-                match lin {
-                    Some(l) => update_linearised(lm, &l[k], r),
-                    None => update_landmark(lm, &self.pose, &z[j].z(), r),
-                }
-            }
+            self.map.update(key, |lm| match lin {
+                Some(l) => update_linearised(lm, &l[k], r),
+                None => update_landmark(lm, &pose, &z[j].z(), r),
+            });
         }
     }
 
@@ -128,7 +128,9 @@ impl<S: LandmarkStore> Particle<S> {
     /// has `max_misses` consecutive misses (0 disables) or that, `prune_after`
     /// epochs after its creation, was seen fewer than `min_observations`
     /// times. `keys` is scratch. Only the landmarks that change are written
-    /// (copy-on-write stays cheap).
+    /// (copy-on-write stays cheap), and only the groups of landmarks that may
+    /// hold one of either kind are looked at ([`may_need_pruning`]: the
+    /// same landmarks are found as by looking at every one).
     #[allow(clippy::too_many_arguments)]
     pub fn prune(
         &mut self,
@@ -142,7 +144,18 @@ impl<S: LandmarkStore> Particle<S> {
     ) {
         keys.clear();
         let pose = self.pose;
-        self.map.for_each(|key, lm| {
+        let keep = |b: &Bound| {
+            may_need_pruning(
+                b,
+                &pose,
+                range,
+                epoch,
+                min_observations,
+                prune_after,
+                max_misses,
+            )
+        };
+        self.map.for_each_within(keep, |key, lm| {
             let tentative =
                 epoch.saturating_sub(lm.born) >= prune_after && lm.seen < min_observations;
             let missed = max_misses > 0
@@ -156,8 +169,8 @@ impl<S: LandmarkStore> Particle<S> {
         for &(key, remove) in keys.iter() {
             if remove {
                 self.map.remove(key);
-            } else if let Some(lm) = self.map.get_mut(key) {
-                lm.misses += 1;
+            } else {
+                self.map.update(key, |lm| lm.misses += 1);
             }
         }
     }
