@@ -11,7 +11,7 @@ use metapf::slam::fastslam::{FastSlam, Version};
 use metapf::slam::log::{Event, Measurement, SlamLog};
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
 use metapf::slam::sim::SimConfig;
-use metapf::slam::store::{Landmark, LandmarkStore, TreeStore};
+use metapf::slam::store::{FlatStore, Landmark, LandmarkStore, TreeStore};
 use metapf::slam::vehicle::{Bicycle, Pose};
 use metapf::{Error, Result};
 use nalgebra::{Matrix2, Vector2};
@@ -118,7 +118,7 @@ fn a_duplicated_map_is_never_changed_through_its_copy() {
 }
 
 /// Deep copy of every particle's pose and map.
-fn snapshot(f: &FastSlam<TreeStore>) -> Vec<(Pose, Vec<(usize, Landmark)>)> {
+fn snapshot<S: LandmarkStore>(f: &FastSlam<S>) -> Vec<(Pose, Vec<(usize, Landmark)>)> {
     f.particles()
         .states()
         .iter()
@@ -220,6 +220,67 @@ fn tree_and_flat_stores_give_identical_results() {
         assert!(tree.resamples > 0);
         assert_eq!(untimed(tree), untimed(flat), "{alg:?}");
     }
+}
+
+/// Unknown association and pruning through the tree's bounds (which skip
+/// groups of landmarks out of reach) give bit-identical results to the flat
+/// store (which looks at every landmark): on the paper's simulated map,
+/// where the maps grow from empty and landmarks are created and pruned, and
+/// in a corridor with 2000 landmarks already mapped.
+#[test]
+fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
+    use metapf::slam::association::Association;
+    use metapf::slam::largemap::Corridor;
+    use metapf::slam::sim::simulate;
+    let unknown = |store| SlamConfig {
+        store,
+        association: Association::unknown(),
+        ..cfg(10, 4)
+    };
+    let log = truncated(&SimConfig::paper(), 2, 3000);
+    for alg in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
+        let tree = run(&alg, &log, &unknown(StoreKind::Tree)).unwrap();
+        let flat = run(&alg, &log, &unknown(StoreKind::Flat)).unwrap();
+        assert!(tree.resamples > 0 && tree.map_size > 5);
+        assert_eq!(untimed(tree), untimed(flat), "{alg:?}");
+    }
+
+    // A pair every 2.5 m: a leaf of the tree (16 keys) spans 20 m of the
+    // corridor, so groups are skipped at every scan.
+    let c = Corridor {
+        spacing: 2.5,
+        ..Corridor::new(2000).unwrap()
+    };
+    let map = c.map().unwrap();
+    let log = simulate(&map, &SimConfig::paper(), 3).unwrap();
+    let cfg = SlamConfig {
+        ess_threshold: 1.0,
+        ..unknown(StoreKind::Tree)
+    };
+    fn filter<S: LandmarkStore>(log: &SlamLog, cfg: &SlamConfig, prior: &S) -> FastSlam<S> {
+        let mut f = FastSlam::<S>::new(Version::Two, log, cfg).unwrap();
+        f.set_prior_map(prior);
+        f
+    }
+    // Mapped before: each landmark seen twice, so none is tentative.
+    fn prior<S: LandmarkStore>(c: &Corridor, map: &metapf::slam::map::Map) -> S {
+        let mut p: S = c.prior_map(map, 0.01);
+        p.for_each_mut(|_, lm| lm.seen = 2);
+        p
+    }
+    let mut tree = filter::<TreeStore>(&log, &cfg, &prior(&c, &map));
+    let mut flat = filter::<FlatStore>(&log, &cfg, &prior(&c, &map));
+    let mut matched = 0;
+    for e in &log.events {
+        let a = tree.process(e).unwrap();
+        let b = flat.process(e).unwrap();
+        matched += a.reobserved as usize;
+        assert_eq!(a, b);
+        assert_eq!(tree.pose_estimate(), flat.pose_estimate());
+    }
+    assert!(matched > 10, "{matched} epochs with a re-observation");
+    assert_eq!(snapshot(&tree), snapshot(&flat));
+    assert_eq!(tree.map_estimate(), flat.map_estimate());
 }
 
 #[test]

@@ -392,3 +392,38 @@ fn every_filter_beats_dead_reckoning_on_the_first_minute() {
         }
     }
 }
+
+/// Unknown association through the tree's bounds (which skip groups of
+/// landmarks out of reach) is bit-identical to the flat store (which looks
+/// at every landmark) on the first two minutes of the real log: FastSLAM 1.0
+/// and 2.0, 20 particles, every field of the result but the wall time.
+#[test]
+fn tree_bounds_change_nothing_on_the_first_two_minutes() {
+    use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
+    let Some(dir) = data_dir() else { return };
+    let vp = VictoriaPark::load(&dir).unwrap();
+    let log = vp
+        .to_slam_log(&LogConfig {
+            seconds: Some(120.0),
+            ..LogConfig::default()
+        })
+        .unwrap();
+    // Shortest round-trip floats: equal strings are bit-identical numbers.
+    let untimed = |mut r: RunResult| {
+        r.wall_time_s = 0.0;
+        serde_json::to_string(&r).unwrap()
+    };
+    for alg in [Algorithm::FastSlam1, Algorithm::FastSlam2] {
+        let with = |store| SlamConfig {
+            particles: 20,
+            seed: 3,
+            store,
+            association: victoria::association(),
+            ..SlamConfig::default()
+        };
+        let tree = run(&alg, &log, &with(StoreKind::Tree)).unwrap();
+        let flat = run(&alg, &log, &with(StoreKind::Flat)).unwrap();
+        assert!(tree.map_size > 10 && tree.resamples > 0, "{alg:?}");
+        assert_eq!(untimed(tree), untimed(flat), "{alg:?}");
+    }
+}

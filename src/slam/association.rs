@@ -315,6 +315,28 @@ fn may_reach(b: &Bound, xy: &Vector2<f64>, z_max: f64, k: f64, extra: f64) -> bo
     !(b.distance2(xy) > reach * reach)
 }
 
+/// The group test of [`associate_nearest`] for the threshold `k` (margin
+/// included): [`may_reach`] when its premises hold — `use_bound` (positive
+/// (semi-)definite `Pv`, positive definite `R`), both exactly symmetric,
+/// finite ranges — and otherwise a test that keeps everything.
+fn reach_test(
+    z: &[Measurement],
+    xv: &Pose,
+    pv: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+    k: f64,
+    use_bound: bool,
+) -> impl Fn(&Bound) -> bool {
+    let z_max = z.iter().map(|m| m.range).fold(f64::NEG_INFINITY, f64::max);
+    let premises = use_bound
+        && *pv == pv.transpose()
+        && r[(0, 1)] == r[(1, 0)]
+        && z.iter().all(|m| m.range.is_finite());
+    let xy = Vector2::new(xv.x, xv.y);
+    let extra = pv[(0, 0)] + pv[(1, 1)] + r[(0, 0)];
+    move |b: &Bound| !premises || may_reach(b, &xy, z_max, k, extra)
+}
+
 /// Unknown association of the measurements `z` with `map` from the pose
 /// Gaussian `(xv, pv)` (see the module doc). `gate` and `new_landmark` are
 /// Mahalanobis² thresholds.
@@ -355,18 +377,7 @@ pub fn associate_nearest<S: LandmarkStore>(
         Vector2::new(c, s)
     }));
     let dirs = &out.directions;
-    // The group test needs symmetric covariances (for the trace bounds) and
-    // finite ranges; without them every landmark is looked at.
-    let z_max = z.iter().map(|m| m.range).fold(f64::NEG_INFINITY, f64::max);
-    let group_bound = use_bound
-        && *pv == pv.transpose()
-        && r[(0, 1)] == r[(1, 0)]
-        && z.iter().all(|m| m.range.is_finite());
-    let (xy, extra) = (
-        Vector2::new(xv.x, xv.y),
-        pv[(0, 0)] + pv[(1, 1)] + r[(0, 0)],
-    );
-    let keep = |b: &Bound| !group_bound || may_reach(b, &xy, z_max, k, extra);
+    let keep = reach_test(z, xv, pv, r, k, use_bound);
     map.for_each_within(keep, |key, lm| {
         if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, k) {
             return;
@@ -519,6 +530,87 @@ mod tests {
             skipped > 2_000 && kept > 2_000,
             "{skipped} skipped, {kept} kept"
         );
+    }
+
+    /// The group test never drops a landmark in reach: on random maps
+    /// (landmarks laid along a vehicle's random path in key order, as a
+    /// filter creates them, some with wide covariances) seen from random poses with random
+    /// pose and sensor covariances, every landmark whose Mahalanobis² to some
+    /// measurement is at most the threshold is visited by
+    /// `for_each_within` with the test `associate_nearest` uses — and the
+    /// test does skip most of each map.
+    #[test]
+    fn group_test_keeps_every_landmark_in_reach() {
+        use crate::slam::store::TreeStore;
+        let mut rng = stream(13, &[0]);
+        let (mut visited, mut total, mut in_reach) = (0usize, 0usize, 0usize);
+        for _ in 0..60 {
+            let mut map = TreeStore::default();
+            let (mut at, mut heading) = (Vector2::<f64>::zeros(), 0.0f64);
+            for key in 0..700 {
+                heading += rng.random_range(-0.3..0.3);
+                at += Vector2::new(heading.cos(), heading.sin()) * 3.0;
+                let wide = rng.random_range(0..20) == 0;
+                // Exactly symmetric, as the filter keeps them (else the
+                // bound knows nothing of the landmark's reach).
+                let cov = spd2(&mut rng, 1e-4, if wide { 60.0 } else { 2.0 });
+                let cov = (cov + cov.transpose()) * 0.5;
+                let mean =
+                    at + Vector2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+                map.insert(key, Landmark::new(mean, cov, 0));
+            }
+            let mut keys = Vec::new();
+            map.for_each(|k, _| keys.push(k));
+            let centre = map.get(keys[rng.random_range(0..keys.len())]).unwrap().mean;
+            let xv = Pose::new(
+                centre.x + rng.random_range(-20.0..20.0),
+                centre.y + rng.random_range(-20.0..20.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let a = Matrix3::<f64>::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let pv = if rng.random_range(0..4) == 0 {
+                Matrix3::zeros()
+            } else {
+                let p = a * a.transpose();
+                (p + p.transpose()) * 0.5
+            };
+            let (sr, sb) = (rng.random_range(0.05..1.5), rng.random_range(0.005..0.05));
+            let c = rng.random_range(-0.9..0.9) * sr * sb;
+            let r = Matrix2::new(sr * sr, c, c, sb * sb);
+            let z: Vec<_> = (0..rng.random_range(1..=6))
+                .map(|_| {
+                    let lm = map.get(keys[rng.random_range(0..keys.len())]).unwrap().mean;
+                    let zl = observe(&xv, &lm);
+                    let s: f64 = 10f64.powf(rng.random_range(-1.0..1.5));
+                    measurement(
+                        (zl[0].min(45.0) + s * rng.random_range(-1.0..1.0)).abs(),
+                        zl[1] + s * rng.random_range(-0.05..0.05),
+                    )
+                })
+                .collect();
+            let threshold = rng.random_range(1.0..60.0);
+            let use_bound = (pv == Matrix3::zeros() || pv.cholesky().is_some()) && pd2(&r);
+            assert!(use_bound);
+            let keep = reach_test(&z, &xv, &pv, &r, threshold * (1.0 + MARGIN), use_bound);
+            let mut seen = Vec::new();
+            map.for_each_within(keep, |k, _| seen.push(k));
+            visited += seen.len();
+            total += map.len();
+            map.for_each(|key, lm| {
+                let reach = z
+                    .iter()
+                    .any(|m| mahalanobis2(m, lm, &xv, &pv, &r).is_none_or(|d2| d2 <= threshold));
+                if reach {
+                    in_reach += 1;
+                    assert!(
+                        seen.binary_search(&key).is_ok(),
+                        "landmark {key} in reach, skipped"
+                    );
+                }
+            });
+        }
+        assert!(in_reach > 100, "{in_reach} landmarks in reach");
+        assert!(visited * 5 < total, "visited {visited} of {total}");
     }
 
     /// The pre-test does not change the association: the same result as

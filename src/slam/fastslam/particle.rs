@@ -175,3 +175,73 @@ impl<S: LandmarkStore> Particle<S> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+    use crate::slam::store::{FlatStore, Landmark, TreeStore};
+    use nalgebra::Vector2;
+    use rand::RngExt;
+
+    fn landmarks<S: LandmarkStore>(p: &Particle<S>) -> Vec<(usize, Landmark)> {
+        let mut v = Vec::new();
+        p.map.for_each(|k, lm| v.push((k, *lm)));
+        v
+    }
+
+    /// Pruning through the tree's bounds (`TreeStore`, which skips groups)
+    /// leaves exactly the map that looking at every landmark
+    /// (`FlatStore`) does, on random maps, poses and rules — and it does
+    /// change the maps.
+    #[test]
+    fn pruning_with_bounds_equals_pruning_every_landmark() {
+        let mut rng = stream(14, &[0]);
+        let (mut removed, mut missed) = (0, 0);
+        for _ in 0..200 {
+            let pose = Pose::new(
+                rng.random_range(-30.0..30.0),
+                rng.random_range(-30.0..30.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let mut tree = Particle::<TreeStore>::new(pose);
+            let mut flat = Particle::<FlatStore>::new(pose);
+            let mut at = Vector2::<f64>::zeros();
+            let n = rng.random_range(1..400usize);
+            for key in 0..n {
+                at += Vector2::new(rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
+                let mut lm = Landmark::new(at, Matrix2::identity() * 0.1, rng.random_range(0..40));
+                lm.seen = rng.random_range(1..4);
+                lm.misses = rng.random_range(0..8);
+                tree.map.insert(key, lm);
+                flat.map.insert(key, lm);
+            }
+            let matched: Vec<(usize, usize)> = (0..rng.random_range(0..5))
+                .map(|j| (j, rng.random_range(0..n)))
+                .collect();
+            let epoch = rng.random_range(0..45);
+            let range = rng.random_range(5.0..60.0);
+            let (min_obs, after, max_misses) = (
+                rng.random_range(1..4),
+                rng.random_range(0..15),
+                rng.random_range(0..9),
+            );
+            let before = tree.map.len();
+            let mut keys = Vec::new();
+            tree.prune(
+                &matched, epoch, range, min_obs, after, max_misses, &mut keys,
+            );
+            flat.prune(
+                &matched, epoch, range, min_obs, after, max_misses, &mut keys,
+            );
+            assert_eq!(landmarks(&tree), landmarks(&flat));
+            assert!(tree.map.bounds_are_exact());
+            removed += before - tree.map.len();
+            missed += keys.iter().filter(|k| !k.1).count();
+        }
+        assert!(
+            removed > 500 && missed > 500,
+            "{removed} removed, {missed} missed"
+        );
+    }
+}
