@@ -91,15 +91,19 @@ impl Bound {
         }
     }
 
-    /// The bound of both groups.
+    /// The bound of both groups (of bounds without `NaN`, as
+    /// [`Bound::landmark`] makes them: plain comparisons, which compile to
+    /// single min/max instructions, unlike `f64::min`).
     #[inline]
     pub fn union(&self, o: &Bound) -> Bound {
+        let min = |a: f64, b: f64| if b < a { b } else { a };
+        let max = |a: f64, b: f64| if b > a { b } else { a };
         Bound {
-            x0: self.x0.min(o.x0),
-            y0: self.y0.min(o.y0),
-            x1: self.x1.max(o.x1),
-            y1: self.y1.max(o.y1),
-            spread: self.spread.max(o.spread),
+            x0: min(self.x0, o.x0),
+            y0: min(self.y0, o.y0),
+            x1: max(self.x1, o.x1),
+            y1: max(self.y1, o.y1),
+            spread: max(self.spread, o.spread),
             born: self.born.min(o.born),
             seen: self.seen.min(o.seen),
         }

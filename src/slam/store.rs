@@ -321,9 +321,12 @@ impl TreeStore {
         match Arc::make_mut(node) {
             Node::Leaf(lms) => {
                 let s = &mut lms[slot(key, 0)];
-                let before = s.as_ref().map(Landmark::bound);
+                // What a bound depends on (a change of `misses` alone keeps
+                // every bound).
+                let basis = |s: &Option<Landmark>| s.map(|l| (l.mean, l.cov, l.born, l.seen));
+                let before = basis(s);
                 let r = f(s);
-                if s.as_ref().map(Landmark::bound) == before {
+                if basis(s) == before {
                     return Some((r, None));
                 }
                 let b = lms
