@@ -20,6 +20,7 @@ use super::vehicle::Pose;
 use crate::error::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
 use std::f64::consts::FRAC_PI_2;
 
 /// How measurements are associated with landmarks (serde: `"known"` or
@@ -312,7 +313,7 @@ fn surely_beyond(
 /// whenever a number is not finite (`NaN` compares false).
 fn may_reach(b: &Bound, xy: &Vector2<f64>, z_max: f64, k: f64, extra: f64) -> bool {
     let reach = (z_max + (k * (b.spread + extra)).sqrt()) * (1.0 + MARGIN);
-    !(b.distance2(xy) > reach * reach)
+    b.distance2(xy).partial_cmp(&(reach * reach)) != Some(Ordering::Greater)
 }
 
 /// The group test of [`associate_nearest`] for the threshold `k` (margin
@@ -447,7 +448,10 @@ pub fn may_need_pruning(
 ) -> bool {
     let tentative = epoch.saturating_sub(b.born) >= prune_after && b.seen < min_observations;
     let limit = VISIBLE_RANGE_FRACTION * range * (1.0 + MARGIN);
-    let near = || !(b.distance2(&Vector2::new(pose.x, pose.y)) > limit * limit);
+    let near = || {
+        let d2 = b.distance2(&Vector2::new(pose.x, pose.y));
+        d2.partial_cmp(&(limit * limit)) != Some(Ordering::Greater)
+    };
     tentative || (max_misses > 0 && near())
 }
 
