@@ -123,6 +123,14 @@ pub trait LandmarkStore: Clone + Default + Send + Sync + std::fmt::Debug {
         let _ = keep;
         self.for_each(f)
     }
+    /// Whether to keep the bounds [`LandmarkStore::for_each_within`] uses up
+    /// to date (on by default): off saves their upkeep on every change where
+    /// nothing searches (known association), and `for_each_within` then
+    /// visits every landmark; turning it back on recomputes them (O(N),
+    /// copying what is shared). The default does nothing.
+    fn keep_bounds(&mut self, on: bool) {
+        let _ = on;
+    }
 }
 
 // ---------------------------------------------------------------- flat
@@ -252,6 +260,8 @@ pub struct TreeStore {
     /// Inner levels above the leaves: keys `< 16^(height+1)` fit.
     height: u32,
     len: usize,
+    /// The bounds are not kept up to date (see [`LandmarkStore::keep_bounds`]).
+    stale: bool,
 }
 
 /// What a change did to the bound of the subtree it went through.
@@ -276,7 +286,9 @@ impl TreeStore {
             if let Some(old) = old {
                 let mut top = Node::empty(self.height);
                 if let Node::Inner(n) = &mut top {
-                    n.bounds[0] = old.bound();
+                    if !self.stale {
+                        n.bounds[0] = old.bound();
+                    }
                     n.children[0] = Some(old);
                 }
                 self.root = Some(Arc::new(top));
@@ -306,21 +318,25 @@ impl TreeStore {
             self.root = Some(Arc::new(Node::empty(self.height)));
         }
         let root = self.root.as_mut().expect("root exists");
-        Self::modify_node(root, self.height, key, create, f).map(|(r, _)| r)
+        Self::modify_node(root, self.height, key, create, !self.stale, f).map(|(r, _)| r)
     }
 
     /// [`TreeStore::modify`] below `node` (at height `h`): the result and,
-    /// when the node's bound may have changed, its new bound.
+    /// when the node's bound may have changed (and `refresh`), its new bound.
     fn modify_node<R>(
         node: &mut Arc<Node>,
         h: u32,
         key: usize,
         create: bool,
+        refresh: bool,
         f: impl FnOnce(&mut Option<Landmark>) -> R,
     ) -> Option<(R, Changed)> {
         match Arc::make_mut(node) {
             Node::Leaf(lms) => {
                 let s = &mut lms[slot(key, 0)];
+                if !refresh {
+                    return Some((f(s), None));
+                }
                 // What a bound depends on (a change of `misses` alone keeps
                 // every bound).
                 let basis = |s: &Option<Landmark>| s.map(|l| (l.mean, l.cov, l.born, l.seen));
@@ -344,7 +360,7 @@ impl TreeStore {
                     n.children[j] = Some(Arc::new(Node::empty(h - 1)));
                 }
                 let child = n.children[j].as_mut().expect("child exists");
-                let (r, changed) = Self::modify_node(child, h - 1, key, create, f)?;
+                let (r, changed) = Self::modify_node(child, h - 1, key, create, refresh, f)?;
                 let Some(b) = changed else {
                     return Some((r, None));
                 };
@@ -445,7 +461,7 @@ impl TreeStore {
                 }),
             }
         }
-        self.root.as_deref().is_none_or(check)
+        !self.stale && self.root.as_deref().is_none_or(check)
     }
 }
 
@@ -503,9 +519,21 @@ impl LandmarkStore for TreeStore {
         K: Fn(&Bound) -> bool,
         F: FnMut(usize, &Landmark),
     {
+        if self.stale {
+            return self.for_each(f);
+        }
         if let Some(r) = &self.root {
             Self::visit_within(r, self.height, 0, &keep, &mut f);
         }
+    }
+    fn keep_bounds(&mut self, on: bool) {
+        if on && self.stale {
+            let h = self.height;
+            if let Some(r) = &mut self.root {
+                Self::visit_mut(r, h, 0, &mut |_, _| ());
+            }
+        }
+        self.stale = !on;
     }
 }
 
@@ -575,6 +603,34 @@ mod tests {
     #[test]
     fn tree_store_semantics() {
         exercise::<TreeStore>();
+    }
+
+    /// With the bounds off a search visits every landmark, and turning
+    /// them back on makes them exact again.
+    #[test]
+    fn tree_bounds_can_be_switched_off_and_back_on() {
+        let mut a = TreeStore::default();
+        for k in 0..500 {
+            a.insert(k, lm(k as f64));
+        }
+        let far = |b: &Bound| b.distance2(&Vector2::new(1e6, 0.0)) < 1.0;
+        let count = |s: &TreeStore| {
+            let mut n = 0;
+            s.for_each_within(far, |_, _| n += 1);
+            n
+        };
+        assert_eq!(count(&a), 0);
+        a.keep_bounds(false);
+        for k in 0..500 {
+            a.update(k, |l| l.mean.x += 1e6);
+        }
+        assert_eq!(count(&a), 500);
+        assert!(!a.bounds_are_exact());
+        let b = a.clone();
+        a.keep_bounds(true);
+        assert!(a.bounds_are_exact() && count(&a) > 0);
+        // the clone keeps its own (switched-off) state
+        assert_eq!(count(&b), 500);
     }
 
     #[test]

@@ -227,7 +227,10 @@ impl<S: LandmarkStore> FastSlam<S> {
             o.reset();
         }
         let n = cfg.particles;
-        let set = ParticleSet::new(vec![Particle::new(log.initial_pose); n])?;
+        let mut first = Particle::<S>::new(log.initial_pose);
+        // Only unknown association searches the maps by their bounds.
+        first.map.keep_bounds(searched(&cfg.association));
+        let set = ParticleSet::new(vec![first; n])?;
         Ok(Self {
             version,
             vehicle: log.vehicle.clone(),
@@ -269,6 +272,8 @@ impl<S: LandmarkStore> FastSlam<S> {
     pub fn set_prior_map(&mut self, map: &S) {
         let mut next = 0;
         map.for_each(|k, _| next = next.max(k + 1));
+        let mut map = map.clone();
+        map.keep_bounds(searched(&self.association));
         for p in self.set.states_mut() {
             p.map = map.clone();
             p.next_key = next;
@@ -732,6 +737,12 @@ fn for_each_block<S, F>(
             .enumerate()
             .for_each(|(b, ((ps, ws), acc))| f(b * BLOCK, ps, ws, &mut acc[..per_block]));
     }
+}
+
+/// Whether the association searches the maps by their bounds
+/// ([`LandmarkStore::keep_bounds`]).
+fn searched(a: &Association) -> bool {
+    matches!(a, Association::Unknown { .. })
 }
 
 /// The largest range measured in `log` (`+∞` when it has no measurement).
