@@ -12,6 +12,7 @@
 //!   tentative landmarks so spurious detections do not grow the map without
 //!   bound.
 
+use super::bound::Bound;
 use super::log::Measurement;
 use super::sensor::{innovation, observe, observe_jacobians};
 use super::store::{Landmark, LandmarkStore};
@@ -19,6 +20,7 @@ use super::vehicle::Pose;
 use crate::error::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
 use std::f64::consts::FRAC_PI_2;
 
 /// How measurements are associated with landmarks (serde: `"known"` or
@@ -294,6 +296,48 @@ fn surely_beyond(
         .all(|(m, dir)| far_r(m) || delta.dot(dir) < d * (cos_reach - MARGIN))
 }
 
+/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
+/// with bound `b` may hold one within Mahalanobis² `k / (1 + MARGIN)` of
+/// some measurement of range at most `z_max` seen from `xy`: `false` means
+/// that none can, by the range residual alone.
+///
+/// For a landmark at distance `d` from the pose, `ν_r = z_r − d` and
+/// `S_rr = uᵀ(Pf + Pv_xy)u + R_rr ≤ tr Pf + tr Pv_xy + R_rr` (all three
+/// symmetric positive semi-definite, `tr ≥` the largest eigenvalue), and
+/// `νᵀ S⁻¹ ν ≥ ν_r² / S_rr` (see `surely_beyond`). Every landmark of the
+/// group has `d ≥ D`, the distance from `xy` to the box, and
+/// `S_rr ≤ s = spread + tr Pv_xy + R_rr` with `spread` the group's largest
+/// `tr Pf`; so when `D > (z_max + √(k s)) (1 + MARGIN)` every measurement
+/// has `d − z_r > √(k s) (1 + MARGIN)` and a Mahalanobis² above
+/// `k (1 + MARGIN)²`. `extra = tr Pv_xy + R_rr`. The test keeps a group
+/// whenever a number is not finite (`NaN` compares false).
+fn may_reach(b: &Bound, xy: &Vector2<f64>, z_max: f64, k: f64, extra: f64) -> bool {
+    let reach = (z_max + (k * (b.spread + extra)).sqrt()) * (1.0 + MARGIN);
+    b.distance2(xy).partial_cmp(&(reach * reach)) != Some(Ordering::Greater)
+}
+
+/// The group test of [`associate_nearest`] for the threshold `k` (margin
+/// included): [`may_reach`] when its premises hold — `use_bound` (positive
+/// (semi-)definite `Pv`, positive definite `R`), both exactly symmetric,
+/// finite ranges — and otherwise a test that keeps everything.
+fn reach_test(
+    z: &[Measurement],
+    xv: &Pose,
+    pv: &Matrix3<f64>,
+    r: &Matrix2<f64>,
+    k: f64,
+    use_bound: bool,
+) -> impl Fn(&Bound) -> bool {
+    let z_max = z.iter().map(|m| m.range).fold(f64::NEG_INFINITY, f64::max);
+    let premises = use_bound
+        && *pv == pv.transpose()
+        && r[(0, 1)] == r[(1, 0)]
+        && z.iter().all(|m| m.range.is_finite());
+    let xy = Vector2::new(xv.x, xv.y);
+    let extra = pv[(0, 0)] + pv[(1, 1)] + r[(0, 0)];
+    move |b: &Bound| !premises || may_reach(b, &xy, z_max, k, extra)
+}
+
 /// Unknown association of the measurements `z` with `map` from the pose
 /// Gaussian `(xv, pv)` (see the module doc). `gate` and `new_landmark` are
 /// Mahalanobis² thresholds.
@@ -303,7 +347,11 @@ fn surely_beyond(
 /// `surely_beyond`) is skipped without predicting its observation: it could
 /// neither be a candidate nor change whether a measurement is farther than
 /// `new_landmark` from every landmark, so the result is the same as
-/// evaluating every pair.
+/// evaluating every pair. Whole groups of landmarks are skipped the same way
+/// when their [`Bound`] puts all of them out of reach (`may_reach`, through
+/// [`LandmarkStore::for_each_within`]): with a
+/// [`TreeStore`](super::store::TreeStore) only the landmarks near the
+/// vehicle are looked at.
 #[allow(clippy::too_many_arguments)]
 pub fn associate_nearest<S: LandmarkStore>(
     z: &[Measurement],
@@ -330,10 +378,12 @@ pub fn associate_nearest<S: LandmarkStore>(
         Vector2::new(c, s)
     }));
     let dirs = &out.directions;
-    map.for_each(|key, lm| {
+    let keep = reach_test(z, xv, pv, r, k, use_bound);
+    map.for_each_within(keep, |key, lm| {
         if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, k) {
             return;
         }
+
         let Some((zhat, s_inv)) = predict(lm, xv, pv, r) else {
             return;
         };
@@ -378,6 +428,31 @@ pub fn predicted_visible(pose: &Pose, lm: &Landmark, range: f64) -> bool {
     }
     let z = observe(pose, &lm.mean);
     z[0] < limit && z[1].abs() < VISIBLE_BEARING
+}
+
+/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
+/// with bound `b` may hold one that [`Particle::prune`](super::fastslam::particle::Particle::prune)
+/// changes at epoch `epoch`: a tentative one (created `prune_after` epochs
+/// ago or more, seen fewer than `min_observations` times), or, when
+/// `max_misses > 0`, one that may be [`predicted_visible`] from `pose`
+/// (within 90 % of `range`, with a margin for rounding). `false` means none
+/// is either.
+pub fn may_need_pruning(
+    b: &Bound,
+    pose: &Pose,
+    range: f64,
+    epoch: u32,
+    min_observations: u32,
+    prune_after: u32,
+    max_misses: u32,
+) -> bool {
+    let tentative = epoch.saturating_sub(b.born) >= prune_after && b.seen < min_observations;
+    let limit = VISIBLE_RANGE_FRACTION * range * (1.0 + MARGIN);
+    let near = || {
+        let d2 = b.distance2(&Vector2::new(pose.x, pose.y));
+        d2.partial_cmp(&(limit * limit)) != Some(Ordering::Greater)
+    };
+    tentative || (max_misses > 0 && near())
 }
 
 #[cfg(test)]
@@ -459,6 +534,87 @@ mod tests {
             skipped > 2_000 && kept > 2_000,
             "{skipped} skipped, {kept} kept"
         );
+    }
+
+    /// The group test never drops a landmark in reach: on random maps
+    /// (landmarks laid along a vehicle's random path in key order, as a
+    /// filter creates them, some with wide covariances) seen from random poses with random
+    /// pose and sensor covariances, every landmark whose Mahalanobis² to some
+    /// measurement is at most the threshold is visited by
+    /// `for_each_within` with the test `associate_nearest` uses — and the
+    /// test does skip most of each map.
+    #[test]
+    fn group_test_keeps_every_landmark_in_reach() {
+        use crate::slam::store::TreeStore;
+        let mut rng = stream(13, &[0]);
+        let (mut visited, mut total, mut in_reach) = (0usize, 0usize, 0usize);
+        for _ in 0..60 {
+            let mut map = TreeStore::default();
+            let (mut at, mut heading) = (Vector2::<f64>::zeros(), 0.0f64);
+            for key in 0..700 {
+                heading += rng.random_range(-0.3..0.3);
+                at += Vector2::new(heading.cos(), heading.sin()) * 3.0;
+                let wide = rng.random_range(0..20) == 0;
+                // Exactly symmetric, as the filter keeps them (else the
+                // bound knows nothing of the landmark's reach).
+                let cov = spd2(&mut rng, 1e-4, if wide { 60.0 } else { 2.0 });
+                let cov = (cov + cov.transpose()) * 0.5;
+                let mean =
+                    at + Vector2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+                map.insert(key, Landmark::new(mean, cov, 0));
+            }
+            let mut keys = Vec::new();
+            map.for_each(|k, _| keys.push(k));
+            let centre = map.get(keys[rng.random_range(0..keys.len())]).unwrap().mean;
+            let xv = Pose::new(
+                centre.x + rng.random_range(-20.0..20.0),
+                centre.y + rng.random_range(-20.0..20.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let a = Matrix3::<f64>::from_fn(|_, _| rng.random_range(-0.5..0.5));
+            let pv = if rng.random_range(0..4) == 0 {
+                Matrix3::zeros()
+            } else {
+                let p = a * a.transpose();
+                (p + p.transpose()) * 0.5
+            };
+            let (sr, sb) = (rng.random_range(0.05..1.5), rng.random_range(0.005..0.05));
+            let c = rng.random_range(-0.9..0.9) * sr * sb;
+            let r = Matrix2::new(sr * sr, c, c, sb * sb);
+            let z: Vec<_> = (0..rng.random_range(1..=6))
+                .map(|_| {
+                    let lm = map.get(keys[rng.random_range(0..keys.len())]).unwrap().mean;
+                    let zl = observe(&xv, &lm);
+                    let s: f64 = 10f64.powf(rng.random_range(-1.0..1.5));
+                    measurement(
+                        (zl[0].min(45.0) + s * rng.random_range(-1.0..1.0)).abs(),
+                        zl[1] + s * rng.random_range(-0.05..0.05),
+                    )
+                })
+                .collect();
+            let threshold = rng.random_range(1.0..60.0);
+            let use_bound = (pv == Matrix3::zeros() || pv.cholesky().is_some()) && pd2(&r);
+            assert!(use_bound);
+            let keep = reach_test(&z, &xv, &pv, &r, threshold * (1.0 + MARGIN), use_bound);
+            let mut seen = Vec::new();
+            map.for_each_within(keep, |k, _| seen.push(k));
+            visited += seen.len();
+            total += map.len();
+            map.for_each(|key, lm| {
+                let reach = z
+                    .iter()
+                    .any(|m| mahalanobis2(m, lm, &xv, &pv, &r).is_none_or(|d2| d2 <= threshold));
+                if reach {
+                    in_reach += 1;
+                    assert!(
+                        seen.binary_search(&key).is_ok(),
+                        "landmark {key} in reach, skipped"
+                    );
+                }
+            });
+        }
+        assert!(in_reach > 100, "{in_reach} landmarks in reach");
+        assert!(visited * 5 < total, "visited {visited} of {total}");
     }
 
     /// The pre-test does not change the association: the same result as

@@ -6,7 +6,8 @@ use super::feature::{
     update_linearised,
 };
 use super::gauss::log_normal2;
-use crate::slam::association::predicted_visible;
+use crate::slam::association::{may_need_pruning, predicted_visible};
+use crate::slam::bound::Bound;
 use crate::slam::log::Measurement;
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::Pose;
@@ -91,13 +92,12 @@ impl<S: LandmarkStore> Particle<S> {
         r: &Matrix2<f64>,
         lin: Option<&[Linearised]>,
     ) {
+        let pose = self.pose;
         for (k, &(j, key)) in matched.iter().enumerate() {
-            if let Some(lm) = self.map.get_mut(key) {
-                match lin {
-                    Some(l) => update_linearised(lm, &l[k], r),
-                    None => update_landmark(lm, &self.pose, &z[j].z(), r),
-                }
-            }
+            self.map.update(key, |lm| match lin {
+                Some(l) => update_linearised(lm, &l[k], r),
+                None => update_landmark(lm, &pose, &z[j].z(), r),
+            });
         }
     }
 
@@ -128,7 +128,9 @@ impl<S: LandmarkStore> Particle<S> {
     /// has `max_misses` consecutive misses (0 disables) or that, `prune_after`
     /// epochs after its creation, was seen fewer than `min_observations`
     /// times. `keys` is scratch. Only the landmarks that change are written
-    /// (copy-on-write stays cheap).
+    /// (copy-on-write stays cheap), and only the groups of landmarks that may
+    /// hold one of either kind are looked at ([`may_need_pruning`]: the
+    /// same landmarks are found as by looking at every one).
     #[allow(clippy::too_many_arguments)]
     pub fn prune(
         &mut self,
@@ -142,7 +144,18 @@ impl<S: LandmarkStore> Particle<S> {
     ) {
         keys.clear();
         let pose = self.pose;
-        self.map.for_each(|key, lm| {
+        let keep = |b: &Bound| {
+            may_need_pruning(
+                b,
+                &pose,
+                range,
+                epoch,
+                min_observations,
+                prune_after,
+                max_misses,
+            )
+        };
+        self.map.for_each_within(keep, |key, lm| {
             let tentative =
                 epoch.saturating_sub(lm.born) >= prune_after && lm.seen < min_observations;
             let missed = max_misses > 0
@@ -156,9 +169,79 @@ impl<S: LandmarkStore> Particle<S> {
         for &(key, remove) in keys.iter() {
             if remove {
                 self.map.remove(key);
-            } else if let Some(lm) = self.map.get_mut(key) {
-                lm.misses += 1;
+            } else {
+                self.map.update(key, |lm| lm.misses += 1);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+    use crate::slam::store::{FlatStore, Landmark, TreeStore};
+    use nalgebra::Vector2;
+    use rand::RngExt;
+
+    fn landmarks<S: LandmarkStore>(p: &Particle<S>) -> Vec<(usize, Landmark)> {
+        let mut v = Vec::new();
+        p.map.for_each(|k, lm| v.push((k, *lm)));
+        v
+    }
+
+    /// Pruning through the tree's bounds (`TreeStore`, which skips groups)
+    /// leaves exactly the map that looking at every landmark
+    /// (`FlatStore`) does, on random maps, poses and rules — and it does
+    /// change the maps.
+    #[test]
+    fn pruning_with_bounds_equals_pruning_every_landmark() {
+        let mut rng = stream(14, &[0]);
+        let (mut removed, mut missed) = (0, 0);
+        for _ in 0..200 {
+            let pose = Pose::new(
+                rng.random_range(-30.0..30.0),
+                rng.random_range(-30.0..30.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let mut tree = Particle::<TreeStore>::new(pose);
+            let mut flat = Particle::<FlatStore>::new(pose);
+            let mut at = Vector2::<f64>::zeros();
+            let n = rng.random_range(1..400usize);
+            for key in 0..n {
+                at += Vector2::new(rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
+                let mut lm = Landmark::new(at, Matrix2::identity() * 0.1, rng.random_range(0..40));
+                lm.seen = rng.random_range(1..4);
+                lm.misses = rng.random_range(0..8);
+                tree.map.insert(key, lm);
+                flat.map.insert(key, lm);
+            }
+            let matched: Vec<(usize, usize)> = (0..rng.random_range(0..5))
+                .map(|j| (j, rng.random_range(0..n)))
+                .collect();
+            let epoch = rng.random_range(0..45);
+            let range = rng.random_range(5.0..60.0);
+            let (min_obs, after, max_misses) = (
+                rng.random_range(1..4),
+                rng.random_range(0..15),
+                rng.random_range(0..9),
+            );
+            let before = tree.map.len();
+            let mut keys = Vec::new();
+            tree.prune(
+                &matched, epoch, range, min_obs, after, max_misses, &mut keys,
+            );
+            flat.prune(
+                &matched, epoch, range, min_obs, after, max_misses, &mut keys,
+            );
+            assert_eq!(landmarks(&tree), landmarks(&flat));
+            assert!(tree.map.bounds_are_exact());
+            removed += before - tree.map.len();
+            missed += keys.iter().filter(|k| !k.1).count();
+        }
+        assert!(
+            removed > 500 && missed > 500,
+            "{removed} removed, {missed} missed"
+        );
     }
 }
