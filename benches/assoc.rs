@@ -18,10 +18,10 @@ use common::cpu_time::CpuTime;
 use criterion::measurement::{Measurement, WallTime};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::slam::association::Association;
-use metapf::slam::fastslam::{FastSlam, Version};
+use metapf::slam::config::{Algorithm, SlamConfig};
+use metapf::slam::fastslam::FastSlam;
 use metapf::slam::largemap::Corridor;
 use metapf::slam::log::Event;
-use metapf::slam::run::SlamConfig;
 use metapf::slam::sim::{SimConfig, simulate};
 use metapf::slam::store::{LandmarkStore, TreeStore};
 use std::hint::black_box;
@@ -52,7 +52,7 @@ fn case(n: usize) -> (FastSlam<TreeStore>, Vec<Event>) {
         association: Association::unknown(),
         ..SlamConfig::default()
     };
-    let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg).expect("filter");
+    let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg).expect("filter");
     let mut prior: TreeStore = c.prior_map(&map, 0.01);
     prior.for_each_mut(|_, lm| lm.seen = 2);
     f.set_prior_map(&prior);

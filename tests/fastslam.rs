@@ -258,7 +258,7 @@ fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
         ..unknown(StoreKind::Tree)
     };
     fn filter<S: LandmarkStore>(log: &SlamLog, cfg: &SlamConfig, prior: &S) -> FastSlam<S> {
-        let mut f = FastSlam::<S>::new(Version::Two, log, cfg).unwrap();
+        let mut f = FastSlam::<S>::new(Algorithm::FastSlam2, log, cfg).unwrap();
         f.set_prior_map(prior);
         f
     }
@@ -274,7 +274,7 @@ fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
     for e in &log.events {
         let a = tree.process(e).unwrap();
         let b = flat.process(e).unwrap();
-        matched += a.reobserved as usize;
+        matched += a.as_ref().is_some_and(|r| r.reweighted) as usize;
         assert_eq!(a, b);
         assert_eq!(tree.pose_estimate(), flat.pose_estimate());
     }
