@@ -27,7 +27,9 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
-    /// The particle weights cannot be normalised (all `-inf` or NaN).
+    /// The filter's state became unusable: particle weights that cannot be
+    /// normalised (all `-inf` or NaN), or a covariance that is no longer
+    /// symmetric positive definite ([`crate::slam::spd`]).
     Degenerate {
         /// At which step.
         step: usize,
@@ -131,7 +133,7 @@ impl fmt::Display for Error {
             }
             Error::InvalidInput { what, reason } => write!(f, "invalid input ({what}): {reason}"),
             Error::Degenerate { step, reason } => {
-                write!(f, "degenerate weights at step {step}: {reason}")
+                write!(f, "degenerate at step {step}: {reason}")
             }
             Error::File { path, reason, .. } => write!(f, "{path}: {reason}"),
         }

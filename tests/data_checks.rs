@@ -137,16 +137,46 @@ fn a_truncated_mat_map_says_it_is_truncated() {
         assert!(e.contains("cut.mat"), "{len}: {e}");
         if len == 0 {
             assert!(e.contains("empty"), "{e}");
-        } else if e.contains("truncated") {
-            truncated += 1;
-        } else {
-            // cut exactly between two whole variables: the rest is missing
-            assert!(e.contains("not found"), "{len}: {e}");
+        } else if e.contains("not found") {
+            // cut exactly between two whole variables: said to look
+            // truncated, with the missing variable and where the file ends
+            assert!(
+                e.contains("looks truncated") && e.contains(&format!("ends at byte {len} ")),
+                "{len}: {e}"
+            );
             boundary += 1;
+        } else {
+            // cut inside an element (or the header): says where
+            assert!(e.contains(": truncated: "), "{len}: {e}");
+            truncated += 1;
         }
     }
-    assert!(boundary <= 2, "{boundary} cuts not reported as truncated");
-    assert!(truncated >= bytes.len() - 3);
+    // the element boundaries, walked here from the tags (128-byte header,
+    // then 8-byte tag + data padded to 8 bytes; this file is little-endian
+    // and uncompressed): every cut at one of them is such a case
+    assert_eq!(&bytes[126..128], b"IM");
+    let mut cuts = vec![128];
+    while *cuts.last().unwrap() < bytes.len() {
+        let at = *cuts.last().unwrap();
+        let size = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().unwrap()) as usize;
+        cuts.push(at + 8 + size.div_ceil(8) * 8);
+    }
+    assert_eq!(
+        cuts.pop(),
+        Some(bytes.len()),
+        "the walk ends at the file's end"
+    );
+    assert_eq!(boundary, cuts.len(), "cuts {cuts:?}");
+    assert_eq!(truncated, bytes.len() - 1 - boundary);
+    for &len in &cuts {
+        std::fs::write(&p, &bytes[..len]).unwrap();
+        let e = Map::load(&p).unwrap_err().to_string();
+        let missing = if len == 128 { "lm" } else { "wp" };
+        assert!(
+            e.contains(&format!("variable `{missing}` not found")) && e.contains("looks truncated"),
+            "{len}: {e}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -102,20 +102,20 @@ f = 0.5
 cr = 0.6
 "#;
 
-/// The optimiser-config reader: a file it cannot read or parse is an
-/// [`metapf::Error::File`] naming it; a parsed config that is wrong is, as
-/// documented, an [`metapf::Error::InvalidConfig`] naming the field (the
-/// experiment reader of paper-repro adds the file name to those).
+/// The optimiser-config reader: every error is an [`metapf::Error::File`]
+/// naming the file (a parsed config that is wrong also names the field).
 fn optimizer_case(name: &str, bytes: &[u8]) {
     let p = dir(name).join("o.toml");
     std::fs::write(&p, bytes).unwrap();
     match metapf::optim::config::from_file(&p) {
         Ok(_) => {}
-        Err(metapf::Error::File { path, .. }) => assert!(path.ends_with("o.toml"), "{path}"),
-        Err(metapf::Error::InvalidConfig { field, reason }) => {
-            assert!(!field.is_empty() && !reason.is_empty(), "{field}: {reason}")
+        Err(metapf::Error::File { path, reason, .. }) => {
+            assert!(
+                path.ends_with("o.toml") && !reason.is_empty(),
+                "{path}: {reason}"
+            )
         }
-        Err(e) => panic!("unexpected error kind: {e}"),
+        Err(e) => panic!("an error that does not name the file: {e}"),
     }
 }
 

@@ -271,8 +271,24 @@ fn config_files_load_by_extension() {
     ));
     let invalid = dir.join("invalid.json");
     std::fs::write(&invalid, "{\"type\": \"de\", \"g_max\": 0}").unwrap();
+    // a parsed config that is wrong: the file's name and the field path
+    let e = from_file(&invalid).unwrap_err();
     assert!(
-        matches!(from_file(&invalid), Err(Error::InvalidConfig { field, .. }) if field == "g_max")
+        matches!(&e, Error::File { path, .. } if path.ends_with("invalid.json")),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("invalid config `g_max`"), "{e}");
+    let cause = std::error::Error::source(&e).and_then(|c| c.downcast_ref::<Error>());
+    assert!(
+        matches!(cause, Some(Error::InvalidConfig { field, .. }) if field == "g_max"),
+        "{cause:?}"
+    );
+    let nested = dir.join("nested.toml");
+    std::fs::write(&nested, "type = \"mde\"\n[[strategies]]\ncr = 1.5\n").unwrap();
+    let shown = from_file(&nested).unwrap_err().to_string();
+    assert!(
+        shown.contains("nested.toml") && shown.contains("`strategies[0].cr`"),
+        "{shown}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -3,7 +3,6 @@
 //! by `tests/examples_cli.rs`, which checks it).
 #![allow(dead_code)] // each example uses part of it
 
-use metapf::Error;
 use metapf::optim::WeightOptimizer;
 use metapf::optim::{config, presets};
 use std::fmt::Display;
@@ -16,11 +15,8 @@ use std::process::ExitCode;
 pub fn optimizer(arg: &str) -> metapf::Result<Option<Box<dyn WeightOptimizer>>> {
     let looks_like_file = [".toml", ".json"].iter().any(|e| arg.ends_with(e));
     let opt = if looks_like_file || Path::new(arg).is_file() {
-        // a config error inside the file is told with the file's name
-        config::from_file(arg).map_err(|e| match e {
-            Error::File { .. } => e,
-            other => Error::file(arg, other.to_string()),
-        })?
+        // every error of the reader names the file (and the field)
+        config::from_file(arg)?
     } else {
         presets::by_name(arg)?
     };

@@ -287,9 +287,9 @@ impl Experiment {
         let text = source.read()?;
         let exp = Experiment::from_toml(source.clone(), &text, overrides).map_err(|e| {
             // name the file of a config that does not parse or validate
-            match (source, &e) {
-                (ConfigSource::File(p), Error::InvalidConfig { .. }) => {
-                    Error::file(p.display().to_string(), e.to_string())
+            match source {
+                ConfigSource::File(p) if matches!(e, Error::InvalidConfig { .. }) => {
+                    Error::file_caused(p.display().to_string(), "", e)
                 }
                 _ => e,
             }

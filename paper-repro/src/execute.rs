@@ -228,7 +228,7 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         map_size: r.map_size,
         nees_mean: mean(&finite_nees),
         nees_median: median(&finite_nees),
-        nees_infinite: r.nees.len() - finite_nees.len(),
+        nees_undefined: r.nees.len() - finite_nees.len(),
         ess_mean: mean(&r.ess_before_resample),
         ess_min: r.ess_before_resample.iter().copied().reduce(f64::min),
         resamples: r.resamples,

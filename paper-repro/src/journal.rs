@@ -125,7 +125,7 @@ mod tests {
             map_size: 0,
             nees_mean: None,
             nees_median: None,
-            nees_infinite: 0,
+            nees_undefined: 0,
             ess_mean: Some(3.0),
             ess_min: Some(f64::INFINITY),
             resamples: 0,

@@ -37,15 +37,19 @@ pub struct RunRecord {
     pub landmark_rmse: f64,
     /// Landmarks in the final estimated map.
     pub map_size: usize,
-    /// Mean pose NEES over the fixes (finite values only: a singular
-    /// particle covariance gives +∞).
+    /// Mean pose NEES over the fixes where it is defined (see
+    /// `nees_undefined`).
     #[serde(with = "crate::float::opt")]
     pub nees_mean: Option<f64>,
     /// Median pose NEES over the fixes (robust to the heavy tail).
     #[serde(with = "crate::float::opt")]
     pub nees_median: Option<f64>,
-    /// Fixes whose NEES is infinite (singular particle covariance).
-    pub nees_infinite: usize,
+    /// Fixes whose NEES is undefined: the pose covariance is singular
+    /// (`metapf::metrics::nees`). Every filter has one at the first fix:
+    /// one control step after the zero initial covariance at heading 0 the
+    /// covariance has rank 2. (Read from older files as `nees_infinite`.)
+    #[serde(alias = "nees_infinite")]
+    pub nees_undefined: usize,
     /// Mean effective sample size before resampling.
     #[serde(with = "crate::float::opt")]
     pub ess_mean: Option<f64>,

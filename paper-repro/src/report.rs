@@ -158,8 +158,9 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     let _ = writeln!(s, "### All metrics ([{stem}.csv]({stem}.csv))\n");
     let _ = writeln!(
         s,
-        "Means over the runs. NEES of the pose against the particle-mixture covariance (finite values; the \
-         median is robust to collapsed particle sets); ESS before the resampling check; “distinct” = \
+        "Means over the runs. NEES of the pose against the particle-mixture covariance (at the fixes where \
+         it is defined: not at a singular covariance such as every filter's at the first fix; the median is \
+         robust to collapsed particle sets); ESS before the resampling check; “distinct” = \
          distinct particles after the resampling check of each epoch that re-observed a landmark (M when it \
          did not resample); pose spread = √trace of the weighted xy covariance of the particle poses; \
          generations = optimiser generations per observation epoch.\n"

@@ -46,7 +46,7 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         map_size: 3,
         nees_mean: Some(3.0),
         nees_median: Some(2.5),
-        nees_infinite: 0,
+        nees_undefined: 0,
         ess_mean: Some(p as f64 * 0.8),
         ess_min: Some(1.0),
         resamples: 4,

@@ -1,20 +1,25 @@
 //! Soak test (ignored: hours of CPU; command in BENCHMARKS.md): 100 seeds ×
-//! 10 loops of the paper preset, every filter (FastSLAM 1.0, FastSLAM 2.0,
-//! EKF-SLAM, DE- and MDE-FastSLAM 2.0 with the paper's optimiser settings),
-//! 10 particles, through the whole paper-repro pipeline (journal, staging,
-//! manifest). Checks: no record lost (one per job, manifest verified) and
-//! every metric finite (no NaN, no infinity). The records carry no
-//! covariance, so positive definiteness is not checked directly: a
-//! covariance that fails shows here only through an error (a lost run) or
-//! a non-finite metric. Fixes with an infinite pose NEES (a singular pose
-//! covariance: a collapsed particle set, or a filter's zero initial
-//! covariance) are counted and printed.
+//! 10 loops of the paper preset, every filter — FastSLAM 1.0, FastSLAM 2.0,
+//! EKF-SLAM, the batch smoother, and FastSLAM 2.0 with each optimiser of the
+//! built-in configs (DE and MDE with the paper's settings, PSO, GA and the
+//! DE-MC move of `ablation.toml`) — 10 particles, through the whole
+//! paper-repro pipeline (journal, staging, manifest). Checks:
+//! - no record lost: one per job, manifest verified;
+//! - no NaN or infinity in any metric;
+//! - no covariance that is not symmetric positive definite: the filters
+//!   check it themselves (`metapf::slam::spd`: every landmark covariance of
+//!   every particle, EKF-SLAM's full `P`) every 100 observation epochs and
+//!   at the end of each run, and fail the run (a lost record) if one is not;
+//! - the NEES is undefined only where the pose covariance is singular: for
+//!   EKF-SLAM exactly at the first fix (rank 2 after one control step from
+//!   the zero initial covariance); the particle filters' counts are printed.
 //!
 //! `SOAK_SEEDS` and `SOAK_LOOPS` scale it down (defaults 100 and 10).
 
 use paper_repro::config::{BUILTIN, ConfigSource};
 use paper_repro::record::{Overrides, RunRecord, read_jsonl};
 use paper_repro::{RunOptions, manifest, run};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 fn env_or(name: &str, default: usize) -> usize {
@@ -24,18 +29,47 @@ fn env_or(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
+/// The `[algorithms.optimizer]` table of algorithm `name` in built-in
+/// config `config`, verbatim.
+fn optimizer_of(config: &str, name: &str) -> String {
+    let text = BUILTIN.iter().find(|(n, _)| *n == config).unwrap().1;
+    let alg = text
+        .split("[[algorithms]]")
+        .find(|a| a.contains(&format!("name = \"{name}\"")))
+        .unwrap_or_else(|| panic!("{config}: no algorithm {name}"));
+    let table = alg
+        .split("[algorithms.optimizer]")
+        .nth(1)
+        .unwrap_or_else(|| panic!("{config}: {name} has no optimiser"));
+    format!("[algorithms.optimizer]\n{}", table.trim())
+}
+
 #[test]
 #[ignore = "hours of CPU; see BENCHMARKS.md"]
 fn soak_every_filter_many_seeds_long_runs() {
     let (seeds, loops) = (env_or("SOAK_SEEDS", 100), env_or("SOAK_LOOPS", 10));
-    let paper = BUILTIN.iter().find(|(n, _)| *n == "paper").unwrap().1;
-    // the paper's optimiser tables, reused verbatim
-    let optimisers: Vec<&str> = paper
-        .split("[algorithms.optimizer]")
-        .skip(1)
-        .map(|s| s.split("[[algorithms]]").next().unwrap())
-        .collect();
-    assert_eq!(optimisers.len(), 2);
+    let mut algorithms = String::new();
+    for (name, filter) in [
+        ("FastSLAM 1.0", "fastslam1"),
+        ("FastSLAM 2.0", "fastslam2"),
+        ("EKF-SLAM", "ekf-slam"),
+        ("Smoother", "smoother"),
+    ] {
+        algorithms += &format!("[[algorithms]]\nname = \"{name}\"\nfilter = \"{filter}\"\n\n");
+    }
+    for (config, name) in [
+        ("paper", "DE-FastSLAM"),
+        ("paper", "MDE-FastSLAM 2.0"),
+        ("ablation", "PSO"),
+        ("ablation", "GA"),
+        ("ablation", "DE-MC move"),
+    ] {
+        algorithms += &format!(
+            "[[algorithms]]\nname = \"{name}\"\nfilter = \"fastslam2\"\n{}\n\n",
+            optimizer_of(config, name)
+        );
+    }
+    let n_alg = algorithms.matches("[[algorithms]]").count();
     let cfg = format!(
         r#"name = "soak"
 runs = {seeds}
@@ -48,32 +82,15 @@ loops = {loops}
 ess_threshold = 0.75
 resampler = "systematic"
 association = "known"
-[[algorithms]]
-name = "FastSLAM 1.0"
-filter = "fastslam1"
-[[algorithms]]
-name = "FastSLAM 2.0"
-filter = "fastslam2"
-[[algorithms]]
-name = "EKF-SLAM"
-filter = "ekf-slam"
-[[algorithms]]
-name = "DE-FastSLAM"
-[algorithms.optimizer]
-{}
-[[algorithms]]
-name = "MDE-FastSLAM 2.0"
-[algorithms.optimizer]
-{}
-"#,
-        optimisers[0], optimisers[1]
+{algorithms}"#
     );
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("soak");
-    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("soak.toml");
     std::fs::write(&path, cfg).unwrap();
     let out = dir.join("out");
+    let _ = std::fs::remove_dir_all(&out);
+    // `resume`: an interrupted soak continues where it stopped
     let o = run(&RunOptions {
         config: ConfigSource::File(path),
         overrides: Overrides::default(),
@@ -86,8 +103,9 @@ name = "MDE-FastSLAM 2.0"
     .unwrap();
     manifest::verify(&out).unwrap();
     let recs: Vec<RunRecord> = read_jsonl(&out.join("runs.jsonl")).unwrap();
-    assert_eq!(recs.len(), 5 * seeds, "a record per job");
+    assert_eq!(recs.len(), n_alg * seeds, "a record per job");
     assert_eq!(o.jobs_run + o.jobs_resumed, recs.len());
+    let mut undefined = BTreeMap::<&str, (usize, usize)>::new();
     for r in &recs {
         let what = format!("{} run {}", r.algorithm, r.run);
         assert!(
@@ -102,21 +120,27 @@ name = "MDE-FastSLAM 2.0"
         );
         for (k, v) in [
             ("nees_mean", r.nees_mean),
+            ("nees_median", r.nees_median),
             ("ess_mean", r.ess_mean),
             ("pose_spread_mean", r.pose_spread_mean),
         ] {
             assert!(v.is_none_or(f64::is_finite), "{what}: {k} = {v:?}");
         }
+        if r.algorithm == "EKF-SLAM" {
+            assert_eq!(
+                r.nees_undefined, 1,
+                "{what}: NEES undefined beyond the first fix"
+            );
+        }
+        let u = undefined.entry(&r.algorithm).or_default();
+        u.0 += r.nees_undefined;
+        u.1 = u.1.max(r.nees_undefined);
     }
-    // a collapsed particle set has a singular pose covariance (NEES +inf):
-    // a property of the particle cloud, not a numerical failure; reported
-    let mut collapsed = std::collections::BTreeMap::<&str, usize>::new();
-    for r in &recs {
-        *collapsed.entry(&r.algorithm).or_default() += r.nees_infinite;
-    }
-    eprintln!("soak: fixes with a singular particle pose covariance, per filter: {collapsed:?}");
     eprintln!(
-        "soak: {} runs ({seeds} seeds x {loops} loops x 5 filters), all finite, none lost",
+        "soak: fixes with an undefined NEES (singular pose covariance), per filter (total, most in one run): {undefined:?}"
+    );
+    eprintln!(
+        "soak: {} runs ({seeds} seeds x {loops} loops x {n_alg} filters), all finite, none lost, every covariance check passed",
         recs.len()
     );
 }

@@ -131,8 +131,23 @@ fn json_to_toml(v: serde_json::Value, at: &str) -> Result<toml::Value> {
 }
 
 /// Reads an optimiser from a `.toml` or `.json` file and validates it.
-/// Unreadable or unparsable files are [`Error::File`]; a parsed config
-/// that is wrong is [`Error::InvalidConfig`].
+/// Every error is an [`Error::File`] naming the file: one that cannot be
+/// read or parsed says where; a parsed config that is wrong has the
+/// [`Error::InvalidConfig`] naming the field as its
+/// [`std::error::Error::source`] (shown as ``invalid config `g_max`: …``).
+///
+/// ```
+/// use metapf::Error;
+/// let p = std::env::temp_dir().join(format!("metapf-doc-bad-de-{}.toml", std::process::id()));
+/// std::fs::write(&p, "type = \"de\"\ncr = 1.5\n")?;
+/// let e = metapf::optim::config::from_file(&p).unwrap_err();
+/// assert!(matches!(&e, Error::File { path, .. } if path.ends_with(".toml")));
+/// assert!(e.to_string().contains("invalid config `cr`: must be in [0, 1], got 1.5"), "{e}");
+/// let field = std::error::Error::source(&e).and_then(|s| s.downcast_ref::<Error>());
+/// assert!(matches!(field, Some(Error::InvalidConfig { field, .. }) if field == "cr"));
+/// # std::fs::remove_file(&p)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn from_file(path: impl AsRef<Path>) -> Result<Box<dyn WeightOptimizer>> {
     let path = path.as_ref();
     let shown = path.display().to_string();
@@ -155,7 +170,9 @@ pub fn from_file(path: impl AsRef<Path>) -> Result<Box<dyn WeightOptimizer>> {
         Error::InvalidConfig { field, reason } if field == "toml" || field == "json" => {
             Error::file(&shown, reason)
         }
-        other => other,
+        // a config that parses but is wrong: the file's name, the field
+        // path and the value; the field-level error stays the source
+        other => Error::file_caused(&shown, "", other),
     })
 }
 

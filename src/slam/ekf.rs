@@ -15,8 +15,10 @@
 
 use super::log::{Event, Fix, Measurement, SlamLog};
 use super::sensor::{innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians};
+use super::spd::{CHECK_EVERY, check_spd_dense};
 use super::vehicle::{Control, Pose, VehicleModel};
 use crate::error::{Error, Result};
+use crate::metrics::nees;
 use crate::num::wrap_angle;
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
@@ -151,6 +153,15 @@ impl Ekf {
     pub fn landmark_covariance(&self, id: usize) -> Option<Matrix2<f64>> {
         let k = 3 + 2 * *self.slot.get(&id)?;
         Some(Matrix2::from_fn(|i, j| self.p[(k + i, k + j)]))
+    }
+
+    /// Whether the full covariance `P` is still symmetric positive definite
+    /// ([`crate::slam::spd`]); the error says what fails. With a zero
+    /// initial pose covariance `P` is only semi-definite for the first
+    /// control steps (rank 2 after one).
+    pub fn check_covariance(&self) -> std::result::Result<(), String> {
+        check_spd_dense(self.p.as_ref())
+            .map_err(|e| format!("EKF covariance P ({0} × {0}): {e}", self.dim()))
     }
 
     /// `P[0..3, j]`.
@@ -382,9 +393,9 @@ pub struct EkfOutput {
 impl EkfOutput {
     /// The pose NEES `eᵀ P_vv⁻¹ e` at each fix, with `e` the error of
     /// `(x, y, φ)` (heading wrapped) when the fix has a heading, else of
-    /// `(x, y)`; `None` where the covariance is not positive definite (e.g.
-    /// right after the first control step, when only 2-D control noise has
-    /// entered the 3-D pose).
+    /// `(x, y)` ([`crate::metrics::nees`]); `None` where the covariance is
+    /// not numerically positive definite (right after the first control
+    /// step, when only 2-D control noise has entered the 3-D pose).
     pub fn nees(&self, truth: &[Fix]) -> Vec<Option<f64>> {
         self.estimates
             .iter()
@@ -393,14 +404,8 @@ impl EkfOutput {
             .map(|((est, cov), fix)| {
                 let ex = fix.xy - est.xy();
                 match fix.heading {
-                    Some(h) => {
-                        let e = Vector3::new(ex.x, ex.y, wrap_angle(h - est.z));
-                        cov.cholesky().map(|c| e.dot(&c.solve(&e)))
-                    }
-                    None => {
-                        let c2 = cov.fixed_view::<2, 2>(0, 0).into_owned();
-                        c2.cholesky().map(|c| ex.dot(&c.solve(&ex)))
-                    }
+                    Some(h) => nees(&Vector3::new(ex.x, ex.y, wrap_angle(h - est.z)), cov),
+                    None => nees(&ex, &cov.fixed_view::<2, 2>(0, 0).into_owned()),
                 }
             })
             .collect()
@@ -426,7 +431,10 @@ pub fn run_ekf(log: &SlamLog) -> Result<EkfOutput> {
 
 /// Runs EKF-SLAM over a log: validates it ([`SlamLog::validate`]), starts
 /// at `log.initial_pose` with zero covariance and an empty map, predicts
-/// with every control and updates/augments with every scan.
+/// with every control and updates/augments with every scan. Every
+/// [`CHECK_EVERY`] scans and at the end (after at least that many) `P` must
+/// be symmetric positive definite ([`Ekf::check_covariance`]), else
+/// [`Error::Degenerate`].
 pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
     log.validate()?;
     let mut ekf = Ekf::new(log.initial_pose, Matrix3::zeros(), log.q, log.r)?;
@@ -434,22 +442,38 @@ pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
     let mut estimates = Vec::with_capacity(log.truth.len());
     let mut pose_covariances = Vec::with_capacity(log.truth.len());
     let mut fixes = log.truth.iter().peekable();
+    let mut epochs = 0u32;
     for (k, e) in log.events.iter().enumerate() {
         match e {
             Event::Control { dt, u } => ekf.predict(log.vehicle.as_ref(), u, *dt),
-            Event::Observe { z } => ekf.observe(z, opts.update).map_err(|err| match err {
-                Error::InvalidInput { what, reason } => {
-                    Error::input(format!("{what} at event {k}"), reason)
+            Event::Observe { z } => {
+                ekf.observe(z, opts.update).map_err(|err| match err {
+                    Error::InvalidInput { what, reason } => {
+                        Error::input(format!("{what} at event {k}"), reason)
+                    }
+                    Error::Degenerate { reason, .. } => Error::Degenerate { step: k, reason },
+                    other => other,
+                })?;
+                epochs += 1;
+                if epochs % CHECK_EVERY == 0 {
+                    ekf.check_covariance()
+                        .map_err(|reason| Error::Degenerate { step: k, reason })?;
                 }
-                Error::Degenerate { reason, .. } => Error::Degenerate { step: k, reason },
-                other => other,
-            })?,
+            }
         }
         path.push(ekf.pose());
         while fixes.next_if(|f| f.after_event == k).is_some() {
             estimates.push(ekf.pose());
             pose_covariances.push(ekf.pose_covariance());
         }
+    }
+    // the end of the run (a run shorter than one checkpoint interval may
+    // still have a rank-deficient P, from the zero initial pose covariance)
+    if epochs >= CHECK_EVERY {
+        ekf.check_covariance().map_err(|reason| Error::Degenerate {
+            step: log.events.len().saturating_sub(1),
+            reason,
+        })?;
     }
     let n = match &log.landmarks {
         Some(l) => l.len(),

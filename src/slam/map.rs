@@ -120,14 +120,19 @@ impl Map {
             return Err(ferr("is a directory, expected a .mat file".into()));
         }
         let bytes = std::fs::read(path).map_err(|e| ferr(format!("cannot open: {e}")))?;
-        check_mat_layout(&bytes).map_err(ferr)?;
+        let len = bytes.len();
+        let elements = check_mat_layout(&bytes).map_err(ferr)?;
         let mat = matfile::MatFile::parse(std::io::Cursor::new(bytes))
             .map_err(|e| ferr(format!("not a readable MATLAB 5 .mat file: {e}")))?;
         let var = |name: &str| -> Result<Vec<Vector2<f64>>> {
             let Some(a) = mat.find_by_name(name) else {
                 let found: Vec<&str> = mat.arrays().iter().map(|a| a.name()).collect();
+                // every element is whole (the layout check passed): a file cut
+                // exactly between two variables looks like this
                 return Err(ferr(format!(
-                    "variable `{name}` not found (numeric variables present: {found:?}); expected a 2×N matrix"
+                    "variable `{name}` not found (expected a 2×N matrix): the file ends at byte {len} \
+                     after {elements} whole data element(s) holding the numeric variables {found:?}; \
+                     it looks truncated (cut between two variables) unless it was saved without `{name}`"
                 )));
             };
             let size = a.size();
@@ -229,9 +234,9 @@ const MAT_HEADER: usize = 128;
 /// padded to 8 bytes unless compressed; or a "small" element packed into 8
 /// bytes) and says where the file is cut short, if it is: the `matfile`
 /// parser stops silently at a truncated element, which then reads as a
-/// missing variable.
+/// missing variable. Returns the number of (whole) data elements.
 #[cfg(feature = "matfile")]
-fn check_mat_layout(bytes: &[u8]) -> std::result::Result<(), String> {
+fn check_mat_layout(bytes: &[u8]) -> std::result::Result<usize, String> {
     if bytes.is_empty() {
         return Err("empty file (0 bytes), expected a MATLAB 5 .mat file".into());
     }
@@ -285,7 +290,7 @@ fn check_mat_layout(bytes: &[u8]) -> std::result::Result<(), String> {
         at += 8 + padded.min(left - 8);
         element += 1;
     }
-    Ok(())
+    Ok(element - 1)
 }
 
 #[cfg(feature = "matfile")]

@@ -8,6 +8,7 @@ pub mod map;
 pub mod sensor;
 pub mod sim;
 pub mod smoother;
+pub mod spd;
 pub mod vehicle;
 
 pub mod association;

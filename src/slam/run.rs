@@ -306,6 +306,7 @@ fn run_fastslam<S: LandmarkStore>(
         }
         k += seg.len;
     }
+    f.check_covariances()?;
     let map = f.map_estimate();
     let known = matches!(cfg.association, Association::Known);
     Ok(finish(alg, log, path, &covs, &map, known, d, start))

@@ -70,6 +70,7 @@ use crate::rng::{purpose, stream};
 use crate::slam::association::{Associated, Association, associate_known, associate_nearest};
 use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::run::SlamConfig;
+use crate::slam::spd::{CHECK_EVERY, check_spd};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{Control, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
@@ -439,6 +440,9 @@ impl<S: LandmarkStore> FastSlam<S> {
         };
         let report = self.observe(&ctx, z, fused)?;
         self.event += 1;
+        if self.epoch % CHECK_EVERY == 0 {
+            self.check_covariances()?;
+        }
         Ok((controls.len() + 1, report))
     }
 
@@ -565,6 +569,34 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// `sqrt(trace)` of the weighted covariance of the particle positions.
     pub fn pose_spread(&self) -> f64 {
         estimate::pose_spread(self.set.states(), &self.norm_w)
+    }
+
+    /// Checks that every landmark covariance of every particle is still
+    /// symmetric positive definite ([`crate::slam::spd`]); done every
+    /// [`CHECK_EVERY`] observation epochs by the filter itself, and at the
+    /// end of a run by [`crate::slam::run::run`]. The error names the event,
+    /// particle and landmark.
+    pub fn check_covariances(&self) -> Result<()> {
+        for (i, p) in self.set.states().iter().enumerate() {
+            let mut bad = None;
+            p.map.for_each(|key, lm| {
+                if bad.is_none()
+                    && let Err(e) = check_spd(&lm.cov)
+                {
+                    bad = Some(format!(
+                        "particle {i}, landmark {key}: covariance {:?}: {e}",
+                        lm.cov
+                    ));
+                }
+            });
+            if let Some(reason) = bad {
+                return Err(Error::Degenerate {
+                    step: self.event.saturating_sub(1) as usize,
+                    reason,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The map estimate as `(key, mean)` pairs in key order: under known
