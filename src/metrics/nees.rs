@@ -21,7 +21,7 @@ pub fn nees<const D: usize>(e: &SVector<f64, D>, p: &SMatrix<f64, D, D>) -> Opti
     let chol = sym.cholesky()?;
     let l = chol.l_dirty();
     let tol = D as f64 * f64::EPSILON;
-    if (0..D).any(|i| !(l[(i, i)] * l[(i, i)] > tol * sym[(i, i)])) {
+    if (0..D).any(|i| l[(i, i)] * l[(i, i)] <= tol * sym[(i, i)]) {
         return None;
     }
     let y = chol.l().solve_lower_triangular(e)?;

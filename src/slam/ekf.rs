@@ -455,7 +455,7 @@ pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
                     other => other,
                 })?;
                 epochs += 1;
-                if epochs % CHECK_EVERY == 0 {
+                if epochs.is_multiple_of(CHECK_EVERY) {
                     ekf.check_covariance()
                         .map_err(|reason| Error::Degenerate { step: k, reason })?;
                 }

@@ -440,7 +440,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         };
         let report = self.observe(&ctx, z, fused)?;
         self.event += 1;
-        if self.epoch % CHECK_EVERY == 0 {
+        if self.epoch.is_multiple_of(CHECK_EVERY) {
             self.check_covariances()?;
         }
         Ok((controls.len() + 1, report))
