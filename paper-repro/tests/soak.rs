@@ -14,7 +14,10 @@
 //!   EKF-SLAM exactly at the first fix (rank 2 after one control step from
 //!   the zero initial covariance); the particle filters' counts are printed.
 //!
-//! `SOAK_SEEDS` and `SOAK_LOOPS` scale it down (defaults 100 and 10).
+//! `SOAK_SEEDS` and `SOAK_LOOPS` scale it down (defaults 100 and 10);
+//! `SOAK_SKIP` is a comma-separated list of algorithm names to leave out
+//! (the smoother's cost grows faster than the path: a 10-loop run takes
+//! minutes where a 1-loop run takes a second).
 
 use paper_repro::config::{BUILTIN, ConfigSource};
 use paper_repro::record::{Overrides, RunRecord, read_jsonl};
@@ -48,6 +51,8 @@ fn optimizer_of(config: &str, name: &str) -> String {
 #[ignore = "hours of CPU; see BENCHMARKS.md"]
 fn soak_every_filter_many_seeds_long_runs() {
     let (seeds, loops) = (env_or("SOAK_SEEDS", 100), env_or("SOAK_LOOPS", 10));
+    let skip = std::env::var("SOAK_SKIP").unwrap_or_default();
+    let skipped = |name: &str| skip.split(',').any(|s| s.trim() == name);
     let mut algorithms = String::new();
     for (name, filter) in [
         ("FastSLAM 1.0", "fastslam1"),
@@ -55,7 +60,9 @@ fn soak_every_filter_many_seeds_long_runs() {
         ("EKF-SLAM", "ekf-slam"),
         ("Smoother", "smoother"),
     ] {
-        algorithms += &format!("[[algorithms]]\nname = \"{name}\"\nfilter = \"{filter}\"\n\n");
+        if !skipped(name) {
+            algorithms += &format!("[[algorithms]]\nname = \"{name}\"\nfilter = \"{filter}\"\n\n");
+        }
     }
     for (config, name) in [
         ("paper", "DE-FastSLAM"),
@@ -64,10 +71,12 @@ fn soak_every_filter_many_seeds_long_runs() {
         ("ablation", "GA"),
         ("ablation", "DE-MC move"),
     ] {
-        algorithms += &format!(
-            "[[algorithms]]\nname = \"{name}\"\nfilter = \"fastslam2\"\n{}\n\n",
-            optimizer_of(config, name)
-        );
+        if !skipped(name) {
+            algorithms += &format!(
+                "[[algorithms]]\nname = \"{name}\"\nfilter = \"fastslam2\"\n{}\n\n",
+                optimizer_of(config, name)
+            );
+        }
     }
     let n_alg = algorithms.matches("[[algorithms]]").count();
     let cfg = format!(
