@@ -57,8 +57,10 @@ fn victoria_park_files_must_cover_the_same_span() {
         files[k] = lines[..lines.len() / 2].join("\n") + "\n";
         write_set(&dir, &files);
         let e = VictoriaPark::load(&dir).unwrap_err().to_string();
+        // the file, its last row (= line: the files have no header) and time
+        let row = format!("(row {})", lines.len() / 2);
         assert!(
-            e.contains(name) && e.contains("ends early") && e.contains("t = "),
+            e.contains(name) && e.contains("ends early") && e.contains(&row) && e.contains("t = "),
             "{name}: {e}"
         );
         // starting late is caught as well
@@ -106,14 +108,17 @@ fn the_real_measurements_cut_short_are_refused() {
     }
     let text = std::fs::read_to_string(src.join(victoria::MEASUREMENTS)).unwrap();
     let lines: Vec<&str> = text.lines().collect();
+    let kept = lines.len() * 9 / 10;
     std::fs::write(
         dir.join(victoria::MEASUREMENTS),
-        lines[..lines.len() * 9 / 10].join("\n") + "\n",
+        lines[..kept].join("\n") + "\n",
     )
     .unwrap();
     let e = VictoriaPark::load(&dir).unwrap_err().to_string();
     assert!(
-        e.contains(victoria::MEASUREMENTS) && e.contains("ends early"),
+        e.contains(victoria::MEASUREMENTS)
+            && e.contains("ends early")
+            && e.contains(&format!("(row {kept})")),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);
