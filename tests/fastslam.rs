@@ -685,3 +685,36 @@ fn box_sigmas_scales_the_search_box_and_defaults_to_three() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_landmark_covariance_that_is_not_positive_definite_stops_the_run() {
+    // 600 events: 120 observation epochs (one per 4 controls), past the
+    // first checkpoint at epoch 100
+    let log = truncated(&SimConfig::paper(), 4, 600);
+    let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg(5, 1)).unwrap();
+    f.check_covariances().unwrap();
+    // a singular covariance on a key no measurement refers to (never updated)
+    let mut map = TreeStore::default();
+    map.insert(
+        1000,
+        Landmark::new(Vector2::new(5.0, 1.0), Matrix2::new(1.0, 1.0, 1.0, 1.0), 0),
+    );
+    f.set_prior_map(&map);
+    let e = f.check_covariances().unwrap_err().to_string();
+    assert!(
+        e.contains("particle 0, landmark 1000") && e.contains("not positive definite"),
+        "{e}"
+    );
+    // the filter stops by itself at its first checkpoint, epoch 100
+    let mut k = 0;
+    let err = loop {
+        match f.process_segment(&log.events[k..]) {
+            Ok(seg) => k += seg.len,
+            Err(e) => break e,
+        }
+        assert!(k < log.events.len(), "no checkpoint fired");
+    };
+    assert_eq!(f.epochs(), 100);
+    assert!(matches!(err, Error::Degenerate { .. }), "{err:?}");
+    assert!(err.to_string().contains("landmark 1000"), "{err}");
+}

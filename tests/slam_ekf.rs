@@ -279,3 +279,31 @@ fn bad_logs_give_clear_errors() {
         "{e}"
     );
 }
+
+#[test]
+fn ekf_covariance_is_positive_definite_once_noise_has_entered_every_direction() {
+    let r = Matrix2::new(0.01, 0.0, 0.0, 0.0003);
+    let mut ekf = Ekf::new(
+        Pose::zeros(),
+        Matrix3::zeros(),
+        Matrix2::identity() * 1e-3,
+        r,
+    )
+    .unwrap();
+    // zero initial covariance: not definite; one control step at heading 0
+    // (Gu Q Guᵀ, rank 2) still not
+    assert!(ekf.check_covariance().is_err());
+    let model = Bicycle::new(4.0).unwrap();
+    ekf.predict(&model, &Control { v: 1.0, g: 0.3 }, 1.0);
+    assert!(ekf.check_covariance().is_err());
+    // a second step from the new heading fills the third direction
+    ekf.predict(&model, &Control { v: 1.0, g: 0.3 }, 1.0);
+    ekf.check_covariance().unwrap();
+    let z = Vector2::new(10.0, 0.2);
+    ekf.augment(3, &z).unwrap();
+    ekf.update(&[(3, z)]).unwrap();
+    ekf.check_covariance().unwrap();
+    // a whole simulated run passes its checkpoints and the final check
+    let log = simulate(&Map::builtin(), &SimConfig::paper(), 2).unwrap();
+    run_ekf(&log).unwrap();
+}
