@@ -52,3 +52,11 @@ fn optimizer_takes_a_preset_name_or_a_file() {
     ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_error_is_a_failing_exit_status() {
+    use std::process::ExitCode;
+    assert_eq!(cli::exit(Ok::<(), Error>(())), ExitCode::SUCCESS);
+    let e = Error::config("particles", "must be at least 1");
+    assert_eq!(cli::exit(Err(e)), ExitCode::FAILURE);
+}
