@@ -160,6 +160,8 @@ impl Ekf {
     /// initial pose covariance `P` is only semi-definite for the first
     /// control steps (rank 2 after one).
     pub fn check_covariance(&self) -> std::result::Result<(), String> {
+        // faer's Cholesky kernels leave the upper SIMD state dirty (crate::simd)
+        let _clean = crate::simd::CleanUpperOnDrop;
         check_spd_dense(self.p.as_ref())
             .map_err(|e| format!("EKF covariance P ({0} × {0}): {e}", self.dim()))
     }
