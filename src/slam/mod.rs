@@ -12,7 +12,9 @@ pub mod spd;
 pub mod vehicle;
 
 pub mod association;
+pub mod config;
 pub mod fastslam;
 pub mod largemap;
+pub mod readings;
 pub mod run;
 pub mod store;

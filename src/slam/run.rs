@@ -15,13 +15,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use super::fastslam::{FastSlam, Version};
+use super::fastslam::FastSlam;
 use super::log::SlamLog;
 use super::store::{FlatStore, LandmarkStore, TreeStore};
 use crate::error::{Error, Result};
 use crate::metrics::{match_nearest, nees, positioning_error, rmse};
-use crate::optim::WeightOptimizer;
-use crate::resample::ResamplerKind;
+use crate::optim::OptimReport;
 use crate::slam::fastslam::gauss::pose_delta;
 use crate::slam::vehicle::Pose;
 use nalgebra::{Matrix3, Vector2};
@@ -29,160 +28,9 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 pub use super::association::Association;
-pub use super::fastslam::readings::{
-    FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate,
-};
+pub use super::config::{Algorithm, SlamConfig};
+pub use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 pub use super::store::StoreKind;
-
-/// The SLAM estimators [`run`] knows (serde: `fastslam1`, `fastslam2`,
-/// `ekf-slam`, `smoother`).
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Algorithm {
-    /// FastSLAM 1.0.
-    #[serde(rename = "fastslam1")]
-    FastSlam1,
-    /// FastSLAM 2.0 (the flagship; the optimiser stage plugs in here).
-    #[serde(rename = "fastslam2")]
-    FastSlam2,
-    /// EKF-SLAM.
-    #[serde(rename = "ekf-slam")]
-    EkfSlam,
-    /// The full-SLAM batch smoother ([`crate::slam::smoother`]): not a
-    /// filter, it uses all the data for every pose (the hindsight floor).
-    #[serde(rename = "smoother")]
-    Smoother,
-}
-
-impl Algorithm {
-    /// All names, for error messages.
-    pub const NAMES: [&'static str; 4] = ["fastslam1", "fastslam2", "ekf-slam", "smoother"];
-
-    /// Parses a name.
-    ///
-    /// ```
-    /// use metapf::slam::run::Algorithm;
-    /// assert_eq!(Algorithm::from_name("fastslam2")?, Algorithm::FastSlam2);
-    /// assert!(Algorithm::from_name("fastslam3").unwrap_err().to_string().contains("ekf-slam"));
-    /// # Ok::<(), metapf::Error>(())
-    /// ```
-    pub fn from_name(name: &str) -> Result<Self> {
-        match name {
-            "fastslam1" => Ok(Self::FastSlam1),
-            "fastslam2" => Ok(Self::FastSlam2),
-            "ekf-slam" => Ok(Self::EkfSlam),
-            "smoother" => Ok(Self::Smoother),
-            _ => Err(Error::config(
-                "algorithm",
-                format!(
-                    "unknown algorithm `{name}`; known: {}",
-                    Self::NAMES.join(", ")
-                ),
-            )),
-        }
-    }
-
-    /// The serde name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::FastSlam1 => "fastslam1",
-            Self::FastSlam2 => "fastslam2",
-            Self::EkfSlam => "ekf-slam",
-            Self::Smoother => "smoother",
-        }
-    }
-}
-
-/// Filter settings. Every field has a default (serde fills missing ones):
-/// 100 particles, seed 0, resample below `0.75 · N`, systematic resampling,
-/// known association, no optimiser, copy-on-write tree store, search box
-/// ± 3σ, and the default reading of each switch of
-/// [`crate::slam::fastslam::readings`].
-#[derive(Serialize, Deserialize, Clone, Debug)]
-#[serde(default, deny_unknown_fields)]
-pub struct SlamConfig {
-    /// Number of particles `M` (FastSLAM).
-    pub particles: usize,
-    /// Seed of the filter's random streams (the data have their own).
-    pub seed: u64,
-    /// Resample when `N_eff < ess_threshold · M` (a fraction in [0, 1]).
-    pub ess_threshold: f64,
-    /// The resampling scheme.
-    pub resampler: ResamplerKind,
-    /// Data association.
-    pub association: Association,
-    /// The optimiser stage (FastSLAM 2.0): `None` is the plain filter.
-    pub optimizer: Option<Box<dyn WeightOptimizer>>,
-    /// Landmark storage.
-    pub store: StoreKind,
-    /// Half-width `k` of the optimiser's search box, "proposal mean ± k·σ"
-    /// per genome dimension (eqs. 9 and 16), σ from the refined proposal
-    /// covariance; default 3 ([`crate::optim::DEFAULT_BOX_SIGMAS`]).
-    pub box_sigmas: f64,
-    /// Reading: where the optimiser runs, before the map update (default)
-    /// or after it (Algorithm 1's order).
-    pub optimizer_order: OptimizerOrder,
-    /// Reading: the covariance of the optimiser's objective, `R` as eq. 21
-    /// prints it (default), `Sf`, or `Sf` plus the motion prior (MAP).
-    pub fitness_covariance: FitnessCovariance,
-    /// Reading: resample when `N_eff < ess_threshold · M` (default) or after
-    /// every optimisation (every epoch that re-observed a landmark).
-    pub resample: ResampleRule,
-    /// Reading: the scored estimate, the weighted particle mean (default)
-    /// or the plain mean of eq. 22.
-    pub estimate: ScoredEstimate,
-}
-
-impl Default for SlamConfig {
-    fn default() -> Self {
-        Self {
-            particles: 100,
-            seed: 0,
-            ess_threshold: 0.75,
-            resampler: ResamplerKind::Systematic,
-            association: Association::Known,
-            optimizer: None,
-            store: StoreKind::Tree,
-            box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
-            optimizer_order: OptimizerOrder::default(),
-            fitness_covariance: FitnessCovariance::default(),
-            resample: ResampleRule::default(),
-            estimate: ScoredEstimate::default(),
-        }
-    }
-}
-
-impl SlamConfig {
-    /// Checks every field (errors name it), including the optimiser's.
-    ///
-    /// ```
-    /// use metapf::slam::run::SlamConfig;
-    /// let bad = SlamConfig { particles: 0, ..SlamConfig::default() };
-    /// assert!(bad.validate().unwrap_err().to_string().contains("particles"));
-    /// ```
-    pub fn validate(&self) -> Result<()> {
-        if self.particles == 0 {
-            return Err(Error::config(
-                "particles",
-                "need at least one particle, got 0",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.ess_threshold) {
-            return Err(Error::config(
-                "ess_threshold",
-                format!(
-                    "a fraction of the particle count in [0, 1], got {}",
-                    self.ess_threshold
-                ),
-            ));
-        }
-        self.association.validate()?;
-        crate::optim::validate_box_sigmas("box_sigmas", self.box_sigmas)?;
-        if let Some(o) = &self.optimizer {
-            o.validate()?;
-        }
-        Ok(())
-    }
-}
 
 /// Everything a run produced: estimates, errors and diagnostics.
 /// Serialisable (a line of `runs.jsonl`); NaN fields serialise as `null`
@@ -231,6 +79,12 @@ pub struct RunResult {
     pub pose_spread: Vec<f64>,
     /// Optimiser generations used per observation epoch (0 without one).
     pub generations: Vec<usize>,
+    /// The optimiser's report per observation epoch (evaluations, moved
+    /// particles, termination, its own values such as DE-MC's acceptance
+    /// rate); the default, empty report where no optimiser ran. Empty for
+    /// EKF-SLAM and the smoother.
+    #[serde(default)]
+    pub optimizer: Vec<OptimReport>,
     /// Number of resamplings.
     pub resamples: usize,
     /// The multi-strategy optimiser's strategy at the end, if any.
@@ -254,26 +108,24 @@ pub struct RunResult {
 pub fn run(alg: &Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     cfg.validate()?;
     log.validate()?;
-    let version = match alg {
-        Algorithm::FastSlam1 => Version::One,
-        Algorithm::FastSlam2 => Version::Two,
+    match alg {
+        Algorithm::FastSlam1 | Algorithm::FastSlam2 => {}
         Algorithm::EkfSlam => return run_ekf_slam(log, cfg),
         Algorithm::Smoother => return run_smoother(log, cfg),
-    };
+    }
     match cfg.store {
-        StoreKind::Tree => run_fastslam::<TreeStore>(*alg, version, log, cfg),
-        StoreKind::Flat => run_fastslam::<FlatStore>(*alg, version, log, cfg),
+        StoreKind::Tree => run_fastslam::<TreeStore>(*alg, log, cfg),
+        StoreKind::Flat => run_fastslam::<FlatStore>(*alg, log, cfg),
     }
 }
 
 fn run_fastslam<S: LandmarkStore>(
     alg: Algorithm,
-    version: Version,
     log: &SlamLog,
     cfg: &SlamConfig,
 ) -> Result<RunResult> {
     let start = Instant::now();
-    let mut f = FastSlam::<S>::new(version, log, cfg)?;
+    let mut f = FastSlam::<S>::new(alg, log, cfg)?;
     let mut path = Vec::with_capacity(log.events.len());
     let mut covs = Vec::with_capacity(log.truth.len());
     // How many truth fixes follow each event (each takes the covariance).
@@ -285,20 +137,20 @@ fn run_fastslam<S: LandmarkStore>(
     let mut k = 0;
     while k < log.events.len() {
         let seg = f.process_segment(&log.events[k..])?;
-        let rep = seg.report;
-        if let Some(ess) = rep.ess {
-            d.ess.push(ess);
-            d.unique.push(rep.unique.unwrap_or(cfg.particles));
-        }
-        d.resamples += rep.resampled as usize;
-        if rep.epoch.is_some() {
+        if let Some(rep) = seg.report {
+            if rep.reweighted {
+                d.ess.push(rep.ess);
+                d.unique.push(rep.unique_ancestors);
+            }
+            d.resamples += rep.resampled as usize;
             d.spread.push(f.pose_spread());
             let o = rep.optimizer.unwrap_or_default();
             d.generations.push(o.generations);
             if o.strategy.is_some() {
-                d.strategy = o.strategy;
-                d.selected_at = o.selected_at;
+                d.selected_at = o.selected_at();
+                d.strategy = o.strategy.clone();
             }
+            d.optimizer.push(o);
         }
         for (j, est) in seg.estimates.into_iter().enumerate() {
             path.push(est.mean);
@@ -398,6 +250,7 @@ fn finish(
         unique_after_resample: d.unique,
         pose_spread: d.spread,
         generations: d.generations,
+        optimizer: d.optimizer,
         resamples: d.resamples,
         strategy: d.strategy,
         selected_at: d.selected_at,
@@ -429,6 +282,7 @@ struct Diagnostics {
     unique: Vec<usize>,
     spread: Vec<f64>,
     generations: Vec<usize>,
+    optimizer: Vec<OptimReport>,
     resamples: usize,
     strategy: Option<String>,
     selected_at: Option<usize>,

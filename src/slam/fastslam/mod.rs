@@ -29,7 +29,8 @@
 //! the result is bit-identical for any number of threads.
 //!
 //! ```
-//! use metapf::slam::fastslam::{FastSlam, Version};
+//! use metapf::slam::config::Algorithm;
+//! use metapf::slam::fastslam::FastSlam;
 //! use metapf::slam::log::Event;
 //! use metapf::slam::map::Map;
 //! use metapf::slam::run::SlamConfig;
@@ -38,7 +39,7 @@
 //!
 //! let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
 //! let cfg = SlamConfig { particles: 5, ..SlamConfig::default() };
-//! let mut f = FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?;
+//! let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?;
 //! for e in log.events.iter().take(400) {
 //!     f.process(e)?;
 //! }
@@ -48,6 +49,7 @@
 //! # Ok::<(), metapf::Error>(())
 //! ```
 
+mod builder;
 pub mod estimate;
 pub mod feature;
 pub mod fs1;
@@ -55,21 +57,27 @@ pub mod fs2;
 pub mod gauss;
 pub mod particle;
 pub mod problem;
-pub mod readings;
 
+/// The reading switches (moved to [`crate::slam::readings`]).
+pub use crate::slam::readings;
+pub use builder::FastSlamBuilder;
 pub use estimate::PoseEstimate;
 pub use particle::Particle;
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
+pub use crate::observe::{History, Observer, StepReport};
+
+use crate::observe::Observers;
 use crate::optim::{OptimReport, Population, StepContext, WeightOptimizer};
 use crate::par::prelude::*;
 use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{purpose, stream};
 use crate::slam::association::{Associated, Association, associate_known, associate_nearest};
+use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::{Event, Measurement, SlamLog};
-use crate::slam::run::SlamConfig;
+use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 use crate::slam::spd::{CHECK_EVERY, check_spd};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{Control, Pose, VehicleModel};
@@ -77,37 +85,7 @@ use estimate::{BLOCK, Moments};
 use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
-use readings::{OptimizerOrder, ResampleRule, ScoredEstimate};
 use std::sync::Arc;
-
-/// Which FastSLAM.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Version {
-    /// FastSLAM 1.0: poses sampled from the motion model.
-    One,
-    /// FastSLAM 2.0: poses sampled from the observation-refined Gaussian.
-    Two,
-}
-
-/// What one [`FastSlam::process`] call did.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct StepReport {
-    /// The observation epoch (0-based) when the event was an observation.
-    pub epoch: Option<u32>,
-    /// Whether some particle re-observed a landmark (weights changed).
-    pub reobserved: bool,
-    /// ESS before resampling, on epochs that re-observed a landmark.
-    pub ess: Option<f64>,
-    /// Whether the set was resampled.
-    pub resampled: bool,
-    /// The ancestors drawn, when resampled (empty otherwise).
-    pub ancestors: Vec<usize>,
-    /// Distinct ancestors after the resampling check (`N` when it did not
-    /// resample), on epochs that re-observed a landmark.
-    pub unique: Option<usize>,
-    /// The optimiser's report, when it ran.
-    pub optimizer: Option<OptimReport>,
-}
 
 /// Per-particle scratch of an observation epoch (buffers reused).
 #[derive(Debug, Clone, Default)]
@@ -136,22 +114,23 @@ pub struct Segment {
     /// The pose estimate after each consumed event (what
     /// [`FastSlam::pose_estimate`] gives after it).
     pub estimates: Vec<PoseEstimate>,
-    /// The observation's report (the default when there was none).
-    pub report: StepReport,
+    /// The observation epoch's report (`None` when there was no
+    /// observation).
+    pub report: Option<StepReport>,
 }
 
 /// The reading switches of [`readings`], as configured.
 #[derive(Debug, Clone, Copy)]
 struct Readings {
     order: OptimizerOrder,
-    fitness: readings::FitnessCovariance,
+    fitness: FitnessCovariance,
     resample: ResampleRule,
     estimate: ScoredEstimate,
 }
 
 /// The constants every particle needs in one pass.
 struct Ctx<'a> {
-    version: Version,
+    algorithm: Algorithm,
     vehicle: &'a dyn VehicleModel,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -168,7 +147,7 @@ struct Ctx<'a> {
 /// clones every particle's map (O(1) each with a tree store).
 #[derive(Debug, Clone)]
 pub struct FastSlam<S: LandmarkStore> {
-    version: Version,
+    algorithm: Algorithm,
     vehicle: Arc<dyn VehicleModel>,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -197,15 +176,27 @@ pub struct FastSlam<S: LandmarkStore> {
     moments: Vec<Moments>,
     /// Room for the particles of a resampling.
     spare: Vec<Particle<S>>,
+    /// ESS of the current weights.
+    ess: f64,
+    observers: Observers<Particle<S>>,
 }
 
 impl<S: LandmarkStore> FastSlam<S> {
     /// A filter for `log`'s vehicle model, `Q`, `R` and initial pose (its
     /// events are fed with [`FastSlam::process`]). Validates `cfg`; the
     /// optimiser stage needs FastSLAM 2.0 (it searches the proposal's box).
-    pub fn new(version: Version, log: &SlamLog, cfg: &SlamConfig) -> Result<Self> {
+    pub fn new(algorithm: Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<Self> {
         cfg.validate()?;
-        if cfg.optimizer.is_some() && version == Version::One {
+        if !matches!(algorithm, Algorithm::FastSlam1 | Algorithm::FastSlam2) {
+            return Err(Error::config(
+                "algorithm",
+                format!(
+                    "{} is not a FastSLAM (fastslam1 or fastslam2); run it with slam::run::run",
+                    algorithm.name()
+                ),
+            ));
+        }
+        if cfg.optimizer.is_some() && algorithm == Algorithm::FastSlam1 {
             return Err(Error::config(
                 "optimizer",
                 "the optimiser stage searches FastSLAM 2.0's proposal box; use fastslam2 (FastSLAM 1.0 has no proposal Gaussian)",
@@ -230,7 +221,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         let n = cfg.particles;
         let set = ParticleSet::new(vec![Particle::new(log.initial_pose); n])?;
         Ok(Self {
-            version,
+            algorithm,
             vehicle: log.vehicle.clone(),
             q: log.q,
             q_sqrt: fs1::sqrt_psd2(&log.q),
@@ -259,6 +250,8 @@ impl<S: LandmarkStore> FastSlam<S> {
             norm_w: vec![1.0 / n as f64; n],
             moments: Vec::new(),
             spare: Vec::with_capacity(n),
+            ess: n as f64,
+            observers: Observers::default(),
         })
     }
 
@@ -281,9 +274,10 @@ impl<S: LandmarkStore> FastSlam<S> {
         &self.set
     }
 
-    /// Which FastSLAM this is.
-    pub fn version(&self) -> Version {
-        self.version
+    /// Which FastSLAM this is ([`Algorithm::FastSlam1`] or
+    /// [`Algorithm::FastSlam2`]).
+    pub fn algorithm(&self) -> Algorithm {
+        self.algorithm
     }
 
     /// Observation epochs processed so far.
@@ -291,8 +285,20 @@ impl<S: LandmarkStore> FastSlam<S> {
         self.epoch
     }
 
-    /// Processes one event of the log.
-    pub fn process(&mut self, event: &Event) -> Result<StepReport> {
+    /// Adds an observer, called after every observation epoch with its
+    /// report and the weighted particles (before resampling).
+    pub fn observe(&mut self, observer: Box<dyn Observer<Particle<S>>>) {
+        self.observers.list().push(observer);
+    }
+
+    /// The ancestors drawn by the last resampling (empty before the first).
+    pub fn ancestors(&self) -> &[usize] {
+        &self.ancestors
+    }
+
+    /// Processes one event of the log; an observation returns its epoch's
+    /// report, a control `None`.
+    pub fn process(&mut self, event: &Event) -> Result<Option<StepReport>> {
         let (_, report) = self.advance(std::slice::from_ref(event), None)?;
         Ok(report)
     }
@@ -306,7 +312,8 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// sums its share of the estimates after the controls as it goes).
     ///
     /// ```
-    /// use metapf::slam::fastslam::{FastSlam, Version};
+    /// use metapf::slam::config::Algorithm;
+    /// use metapf::slam::fastslam::FastSlam;
     /// use metapf::slam::map::Map;
     /// use metapf::slam::run::SlamConfig;
     /// use metapf::slam::sim::{simulate, SimConfig};
@@ -315,11 +322,11 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
     /// let cfg = SlamConfig { particles: 40, ..SlamConfig::default() };
     /// let (mut a, mut b) = (
-    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
-    ///     FastSlam::<TreeStore>::new(Version::Two, &log, &cfg)?,
+    ///     FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?,
+    ///     FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg)?,
     /// );
     /// let seg = a.process_segment(&log.events)?;
-    /// assert!(seg.report.epoch == Some(0) && seg.estimates.len() == seg.len);
+    /// assert!(seg.report.unwrap().t == 0 && seg.estimates.len() == seg.len);
     /// for (e, est) in log.events[..seg.len].iter().zip(&seg.estimates) {
     ///     b.process(e)?;
     ///     assert_eq!(b.pose_estimate(), *est);
@@ -329,7 +336,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     pub fn process_segment(&mut self, events: &[Event]) -> Result<Segment> {
         let mut estimates = Vec::new();
         let (len, report) = self.advance(events, Some(&mut estimates))?;
-        if report.epoch.is_some() {
+        if report.is_some() {
             estimates.push(self.pose_estimate());
         }
         Ok(Segment {
@@ -351,7 +358,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         &mut self,
         events: &[Event],
         record: Option<&mut Vec<PoseEstimate>>,
-    ) -> Result<(usize, StepReport)> {
+    ) -> Result<(usize, Option<StepReport>)> {
         let obs = events
             .iter()
             .position(|e| matches!(e, Event::Observe { .. }));
@@ -373,7 +380,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
         let vehicle = self.vehicle.clone();
         let ctx = Ctx {
-            version: self.version,
+            algorithm: self.algorithm,
             vehicle: &*vehicle,
             q: self.q,
             q_sqrt: self.q_sqrt,
@@ -436,32 +443,28 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
         self.event = obs_event;
         let Some(z) = z else {
-            return Ok((events.len(), StepReport::default()));
+            return Ok((events.len(), None));
         };
-        let report = self.observe(&ctx, z, fused)?;
+        let report = self.observe_epoch(&ctx, z, fused)?;
         self.event += 1;
         if self.epoch.is_multiple_of(CHECK_EVERY) {
             self.check_covariances()?;
         }
-        Ok((controls.len() + 1, report))
+        Ok((controls.len() + 1, Some(report)))
     }
 
     /// Steps 2 (weights) to 5 of an observation epoch whose proposal (and,
     /// when `fused`, map update) the particles have done.
-    fn observe(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
+    fn observe_epoch(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
         let epoch = self.epoch;
         self.epoch += 1;
-        let mut report = StepReport {
-            epoch: Some(epoch),
-            ..StepReport::default()
-        };
         if let Some(i) = self.works.iter().position(|w| w.failed) {
             return Err(Error::Degenerate {
                 step: self.event as usize,
                 reason: format!("particle {i}: a pose or innovation covariance is not finite"),
             });
         }
-        report.reobserved = self.works.iter().any(|w| !w.assoc.matched.is_empty());
+        let reobserved = self.works.iter().any(|w| !w.assoc.matched.is_empty());
         self.base.clear();
         self.base.extend_from_slice(self.set.log_weights());
         for (lw, w) in self.set.log_weights_mut().iter_mut().zip(&self.works) {
@@ -469,9 +472,10 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
 
         // 3: the optimiser stage.
-        if report.reobserved && self.optimizer.is_some() {
-            report.optimizer = Some(self.optimise(z, epoch)?);
-        }
+        let optimizer = match reobserved && self.optimizer.is_some() {
+            true => Some(self.optimise(z, epoch)?),
+            false => None,
+        };
 
         // 4: map update, new landmarks, pruning.
         if !fused {
@@ -490,29 +494,45 @@ impl<S: LandmarkStore> FastSlam<S> {
         self.set.check_weights(self.event as usize)?;
 
         // 5: resample.
-        if report.reobserved {
-            self.set.normalize();
+        let n = self.set.len();
+        let mut report = StepReport {
+            t: epoch as usize,
+            reweighted: reobserved,
+            ess: self.ess,
+            resampled: false,
+            unique_ancestors: n,
+            log_likelihood_increment: 0.0,
+            optimizer,
+        };
+        if reobserved {
+            report.log_likelihood_increment = self.set.normalize();
             self.set.normalized_weights_into(&mut self.norm_w);
             // N_eff = 1 / Σ wᵢ² of the normalised weights.
-            let ess = 1.0 / self.norm_w.iter().map(|w| w * w).sum::<f64>();
-            let n = self.set.len();
-            report.ess = Some(ess);
-            report.unique = Some(n);
-            if ess < self.ess_threshold * n as f64 || self.readings.resample == ResampleRule::Always
+            report.ess = 1.0 / self.norm_w.iter().map(|w| w * w).sum::<f64>();
+            if report.ess < self.ess_threshold * n as f64
+                || self.readings.resample == ResampleRule::Always
             {
                 let mut rng = stream(self.seed, &[purpose::RESAMPLE, self.event]);
                 self.resampler
                     .resample(&self.norm_w, n, &mut rng, &mut self.ancestors);
-                self.set.select_reusing(&self.ancestors, &mut self.spare);
-                self.norm_w.fill(1.0 / n as f64);
                 report.resampled = true;
-                report.unique = Some(unique_count(&self.ancestors, n));
-                report.ancestors = self.ancestors.clone();
-            }
-            if self.readings.estimate == ScoredEstimate::Plain {
-                self.norm_w.fill(1.0 / n as f64);
+                report.unique_ancestors = unique_count(&self.ancestors, n);
             }
         }
+        // observers see the weighted set before resampling
+        self.observers.notify(&report, &self.set);
+        if report.resampled {
+            self.set.select_reusing(&self.ancestors, &mut self.spare);
+            self.norm_w.fill(1.0 / n as f64);
+        }
+        if reobserved && self.readings.estimate == ScoredEstimate::Plain {
+            self.norm_w.fill(1.0 / n as f64);
+        }
+        self.ess = if report.resampled {
+            n as f64
+        } else {
+            report.ess
+        };
         Ok(report)
     }
 
@@ -626,12 +646,11 @@ impl Ctx<'_> {
         dt: f64,
         event: u64,
     ) {
-        match self.version {
-            Version::Two => fs2::predict(p, self.vehicle, u, dt, &self.q),
-            Version::One => {
-                let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
-                fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
-            }
+        if self.algorithm == Algorithm::FastSlam1 {
+            let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
+            fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
+        } else {
+            fs2::predict(p, self.vehicle, u, dt, &self.q)
         }
     }
 
@@ -670,7 +689,7 @@ impl Ctx<'_> {
                 &mut w.assoc,
             ),
         }
-        if self.version == Version::One {
+        if self.algorithm == Algorithm::FastSlam1 {
             if !w.assoc.matched.is_empty() {
                 w.dlw = fs1::weight(p, z, &w.assoc.matched, &self.r, &mut w.lin);
                 w.lin_pose = p.pose;
