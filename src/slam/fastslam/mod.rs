@@ -78,6 +78,7 @@ use crate::slam::association::{Associated, Association, associate_known, associa
 use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
+use crate::slam::spd::{CHECK_EVERY, check_spd};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{Control, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
@@ -451,6 +452,9 @@ impl<S: LandmarkStore> FastSlam<S> {
         };
         let report = self.observe_epoch(&ctx, z, fused)?;
         self.event += 1;
+        if self.epoch.is_multiple_of(CHECK_EVERY) {
+            self.check_covariances()?;
+        }
         Ok((controls.len() + 1, Some(report)))
     }
 
@@ -590,6 +594,34 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// `sqrt(trace)` of the weighted covariance of the particle positions.
     pub fn pose_spread(&self) -> f64 {
         estimate::pose_spread(self.set.states(), &self.norm_w)
+    }
+
+    /// Checks that every landmark covariance of every particle is still
+    /// symmetric positive definite ([`crate::slam::spd`]); done every
+    /// [`CHECK_EVERY`] observation epochs by the filter itself, and at the
+    /// end of a run by [`crate::slam::run::run`]. The error names the event,
+    /// particle and landmark.
+    pub fn check_covariances(&self) -> Result<()> {
+        for (i, p) in self.set.states().iter().enumerate() {
+            let mut bad = None;
+            p.map.for_each(|key, lm| {
+                if bad.is_none()
+                    && let Err(e) = check_spd(&lm.cov)
+                {
+                    bad = Some(format!(
+                        "particle {i}, landmark {key}: covariance {:?}: {e}",
+                        lm.cov
+                    ));
+                }
+            });
+            if let Some(reason) = bad {
+                return Err(Error::Degenerate {
+                    step: self.event.saturating_sub(1) as usize,
+                    reason,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The map estimate as `(key, mean)` pairs in key order: under known
