@@ -10,6 +10,7 @@
 
 mod common {
     // This bench writes its own `main` (it times only the observation events).
+    pub mod corridor;
     #[allow(unused_macros, unused_imports)]
     pub mod cpu_time;
 }
@@ -20,9 +21,8 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use metapf::slam::association::Association;
 use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::fastslam::FastSlam;
-use metapf::slam::largemap::Corridor;
 use metapf::slam::log::Event;
-use metapf::slam::sim::{SimConfig, simulate};
+
 use metapf::slam::store::{LandmarkStore, TreeStore};
 use std::hint::black_box;
 
@@ -32,19 +32,7 @@ const STEPS: usize = 5;
 /// The filter with the corridor's `n` landmarks mapped (each seen twice, so
 /// none is tentative) and the events up to its `STEPS`-th observation.
 fn case(n: usize) -> (FastSlam<TreeStore>, Vec<Event>) {
-    let c = Corridor::new(n).expect("corridor");
-    let map = c.map().expect("map");
-    let mut log = simulate(&map, &SimConfig::paper(), 1).expect("simulate");
-    let mut seen = 0;
-    let end = log
-        .events
-        .iter()
-        .position(|e| {
-            seen += matches!(e, Event::Observe { .. }) as usize;
-            seen == STEPS
-        })
-        .expect("enough epochs");
-    log.events.truncate(end + 1);
+    let (c, map, log) = common::corridor::corridor_log(n, STEPS);
     let cfg = SlamConfig {
         particles: 100,
         seed: 1,

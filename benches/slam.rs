@@ -19,11 +19,14 @@
 //!
 //! `cargo bench --bench slam -- --warm-up-time 1 --measurement-time 3`
 
+mod common {
+    pub mod corridor;
+}
+
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::optim::de::DeConfig;
 use metapf::optim::{WeightOptimizer, presets};
 use metapf::slam::fastslam::FastSlam;
-use metapf::slam::largemap::Corridor;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
@@ -102,20 +105,8 @@ fn step_bench(c: &mut Criterion) {
 const STORE_STEPS: usize = 5;
 
 fn store_case<S: LandmarkStore>(n: usize) -> (FastSlam<S>, Vec<Event>) {
-    let c = Corridor::new(n).expect("corridor");
-    let map = c.map().expect("map");
-    let mut log = simulate(&map, &SimConfig::paper(), 1).expect("simulate");
     // The first STORE_STEPS observation epochs and the controls before them.
-    let mut seen = 0;
-    let end = log
-        .events
-        .iter()
-        .position(|e| {
-            seen += matches!(e, Event::Observe { .. }) as usize;
-            seen == STORE_STEPS
-        })
-        .expect("enough epochs");
-    log.events.truncate(end + 1);
+    let (c, map, log) = common::corridor::corridor_log(n, STORE_STEPS);
     let cfg = SlamConfig {
         particles: 100,
         seed: 1,

@@ -11,35 +11,7 @@ use std::path::PathBuf;
 
 #[test]
 fn readings_config_runs_end_to_end() {
-    let text = paper_repro::config::BUILTIN
-        .iter()
-        .find(|(n, _)| *n == "readings")
-        .unwrap()
-        .1;
-    let cheap = text
-        .replacen("particles = [10, 50]", "particles = [6]", 1)
-        .replacen("preset = \"paper\"", "preset = \"paper\"\nspeed = 4.0", 1);
-    assert_ne!(cheap, text);
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("readings_e2e");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("readings.toml");
-    std::fs::write(&cfg, cheap).unwrap();
-    let out = dir.join("out");
-    run(&RunOptions {
-        config: ConfigSource::File(cfg),
-        overrides: Overrides {
-            runs: Some(2),
-            ..Overrides::default()
-        },
-        out: out.clone(),
-        threads: Some(2),
-        shard: None,
-        quiet: true,
-        resume: false,
-    })
-    .unwrap();
-    let recs = paper_repro::record::read_jsonl::<RunRecord>(&out.join("runs.jsonl")).unwrap();
+    let recs = run_cheap("readings", "e2e");
     let mut by: BTreeMap<&str, Vec<&RunRecord>> = BTreeMap::new();
     for r in &recs {
         by.entry(r.algorithm.as_str()).or_default().push(r);
@@ -78,9 +50,9 @@ fn readings_config_runs_end_to_end() {
     }
 }
 
-/// Runs built-in config `name` cheaply (6 particles, 4 m/s, 2 runs) and
-/// returns its records.
-fn run_cheap(name: &str) -> Vec<RunRecord> {
+/// Runs built-in config `name` cheaply (6 particles, 4 m/s, 2 runs) in a
+/// directory of its own named by `test`, and returns its records.
+fn run_cheap(name: &str, test: &str) -> Vec<RunRecord> {
     let text = paper_repro::config::BUILTIN
         .iter()
         .find(|(n, _)| *n == name)
@@ -90,7 +62,7 @@ fn run_cheap(name: &str) -> Vec<RunRecord> {
         .replacen("particles = [10, 50]", "particles = [6]", 1)
         .replacen("preset = \"paper\"", "preset = \"paper\"\nspeed = 4.0", 1);
     assert_ne!(cheap, text);
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cheap_{name}"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{test}_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("config.toml");
@@ -114,7 +86,7 @@ fn run_cheap(name: &str) -> Vec<RunRecord> {
 
 #[test]
 fn two_loop_reading_runs_on_longer_data() {
-    let two = run_cheap("readings-two-loops");
+    let two = run_cheap("readings-two-loops", "two_loops");
     let names: std::collections::BTreeSet<&str> =
         two.iter().map(|r| r.algorithm.as_str()).collect();
     assert_eq!(
@@ -131,7 +103,7 @@ fn two_loop_reading_runs_on_longer_data() {
         .unwrap()
         .1;
     assert!(base.contains("seed = 1\n") && !base.contains("loops ="));
-    let one_fs2: Vec<_> = run_cheap("readings")
+    let one_fs2: Vec<_> = run_cheap("readings", "two_loops")
         .into_iter()
         .filter(|r| r.algorithm == "FastSLAM 2.0")
         .collect();
