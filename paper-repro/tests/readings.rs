@@ -11,9 +11,9 @@ use std::path::PathBuf;
 
 #[test]
 fn readings_config_runs_end_to_end() {
-    let recs = run_cheap("readings", "e2e");
+    let recs = readings_records();
     let mut by: BTreeMap<&str, Vec<&RunRecord>> = BTreeMap::new();
-    for r in &recs {
+    for r in recs {
         by.entry(r.algorithm.as_str()).or_default().push(r);
     }
     // 3 default rows + 2 per optimiser reading + 3 per filter reading
@@ -50,9 +50,15 @@ fn readings_config_runs_end_to_end() {
     }
 }
 
+/// The records of the cheap `readings` run, made once for every test here.
+fn readings_records() -> &'static [RunRecord] {
+    static RECORDS: std::sync::OnceLock<Vec<RunRecord>> = std::sync::OnceLock::new();
+    RECORDS.get_or_init(|| run_cheap("readings"))
+}
+
 /// Runs built-in config `name` cheaply (6 particles, 4 m/s, 2 runs) in a
-/// directory of its own named by `test`, and returns its records.
-fn run_cheap(name: &str, test: &str) -> Vec<RunRecord> {
+/// directory of its own and returns its records.
+fn run_cheap(name: &str) -> Vec<RunRecord> {
     let text = paper_repro::config::BUILTIN
         .iter()
         .find(|(n, _)| *n == name)
@@ -62,7 +68,7 @@ fn run_cheap(name: &str, test: &str) -> Vec<RunRecord> {
         .replacen("particles = [10, 50]", "particles = [6]", 1)
         .replacen("preset = \"paper\"", "preset = \"paper\"\nspeed = 4.0", 1);
     assert_ne!(cheap, text);
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{test}_{name}"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cheap_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("config.toml");
@@ -86,7 +92,7 @@ fn run_cheap(name: &str, test: &str) -> Vec<RunRecord> {
 
 #[test]
 fn two_loop_reading_runs_on_longer_data() {
-    let two = run_cheap("readings-two-loops", "two_loops");
+    let two = run_cheap("readings-two-loops");
     let names: std::collections::BTreeSet<&str> =
         two.iter().map(|r| r.algorithm.as_str()).collect();
     assert_eq!(
@@ -103,8 +109,8 @@ fn two_loop_reading_runs_on_longer_data() {
         .unwrap()
         .1;
     assert!(base.contains("seed = 1\n") && !base.contains("loops ="));
-    let one_fs2: Vec<_> = run_cheap("readings", "two_loops")
-        .into_iter()
+    let one_fs2: Vec<_> = readings_records()
+        .iter()
         .filter(|r| r.algorithm == "FastSLAM 2.0")
         .collect();
     for r in two.iter().filter(|r| r.algorithm == "FastSLAM 2.0") {

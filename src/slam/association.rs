@@ -383,7 +383,6 @@ pub fn associate_nearest<S: LandmarkStore>(
         if use_bound && surely_beyond(z, dirs, lm, xv, pv, r, k) {
             return;
         }
-
         let Some((zhat, s_inv)) = predict(lm, xv, pv, r) else {
             return;
         };
