@@ -33,6 +33,37 @@ pub trait VehicleModel: Send + Sync + std::fmt::Debug {
     /// `(Gv, Gu)`: the Jacobians `∂f/∂pose` (3×3) and `∂f/∂u` (3×2) at
     /// `(pose, u)`.
     fn jacobians(&self, pose: &Pose, u: &Control, dt: f64) -> (Matrix3<f64>, Matrix3x2<f64>);
+    /// The control `(u, dt)` prepared for [`VehicleModel::step`] at many
+    /// poses: a model may compute its terms that do not depend on the pose
+    /// once here (the default keeps none).
+    fn prepare(&self, u: &Control, dt: f64) -> ControlStep {
+        ControlStep {
+            u: *u,
+            dt,
+            terms: [0.0; 4],
+        }
+    }
+    /// `(f(pose, u, dt), Gv, Gu)` for a control from
+    /// [`VehicleModel::prepare`]: bit for bit [`VehicleModel::predict`] and
+    /// [`VehicleModel::jacobians`] (the default calls both; a model may share
+    /// their work, e.g. a sine of the heading).
+    fn step(&self, pose: &Pose, c: &ControlStep) -> (Pose, Matrix3<f64>, Matrix3x2<f64>) {
+        let (gv, gu) = self.jacobians(pose, &c.u, c.dt);
+        (self.predict(pose, &c.u, c.dt), gv, gu)
+    }
+}
+
+/// One control prepared by [`VehicleModel::prepare`] for
+/// [`VehicleModel::step`] at many poses (e.g. every particle's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlStep {
+    /// The control.
+    pub u: Control,
+    /// The time step (s).
+    pub dt: f64,
+    /// The model's terms of `(u, dt)` that do not depend on the pose
+    /// (model-specific; the default methods use none).
+    pub terms: [f64; 4],
 }
 
 /// Bailey's bicycle model (the motion model of the paper's simulator):
@@ -67,33 +98,52 @@ impl Bicycle {
 
 impl VehicleModel for Bicycle {
     fn predict(&self, pose: &Pose, u: &Control, dt: f64) -> Pose {
-        let a = pose.z + u.g;
-        let s = u.v * dt;
-        Pose::new(
-            pose.x + s * a.cos(),
-            pose.y + s * a.sin(),
-            wrap_angle(pose.z + s * u.g.sin() / self.wheelbase),
-        )
+        self.step(pose, &self.prepare(u, dt)).0
     }
 
     fn jacobians(&self, pose: &Pose, u: &Control, dt: f64) -> (Matrix3<f64>, Matrix3x2<f64>) {
-        let a = pose.z + u.g;
-        let (sa, ca) = a.sin_cos();
+        let (_, gv, gu) = self.step(pose, &self.prepare(u, dt));
+        (gv, gu)
+    }
+
+    /// Terms `[V dt, V dt sin(G) / WB, dt sin(G) / WB, V dt cos(G) / WB]`.
+    #[inline]
+    fn prepare(&self, u: &Control, dt: f64) -> ControlStep {
         let s = u.v * dt;
+        let wb = self.wheelbase;
+        ControlStep {
+            u: *u,
+            dt,
+            terms: [
+                s,
+                s * u.g.sin() / wb,
+                dt * u.g.sin() / wb,
+                s * u.g.cos() / wb,
+            ],
+        }
+    }
+
+    /// One `sin`/`cos` of `φ + G` for the pose and both Jacobians.
+    #[inline]
+    fn step(&self, pose: &Pose, c: &ControlStep) -> (Pose, Matrix3<f64>, Matrix3x2<f64>) {
+        let [s, turn, gu20, gu21] = c.terms;
+        let a = pose.z + c.u.g;
+        let (sa, ca) = a.sin_cos();
+        let next = Pose::new(pose.x + s * ca, pose.y + s * sa, wrap_angle(pose.z + turn));
         #[rustfmt::skip]
         let gv = Matrix3::new(
             1.0, 0.0, -s * sa,
             0.0, 1.0, s * ca,
             0.0, 0.0, 1.0,
         );
-        let wb = self.wheelbase;
+        let dt = c.dt;
         #[rustfmt::skip]
         let gu = Matrix3x2::new(
             dt * ca, -s * sa,
             dt * sa, s * ca,
-            dt * u.g.sin() / wb, s * u.g.cos() / wb,
+            gu20, gu21,
         );
-        (gv, gu)
+        (next, gv, gu)
     }
 }
 

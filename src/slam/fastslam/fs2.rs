@@ -8,22 +8,21 @@ use crate::num::wrap_angle;
 use crate::rng::Rng;
 use crate::slam::log::Measurement;
 use crate::slam::store::LandmarkStore;
-use crate::slam::vehicle::{Control, Pose, VehicleModel};
+use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
 use nalgebra::{Matrix2, Matrix3};
 
-/// FastSLAM 2.0 prediction (no sampling): `Pv ← Gv Pv Gvᵀ + Gu Q Guᵀ`,
-/// `xv ← f(xv, u)`.
+/// FastSLAM 2.0 prediction (no sampling) with control `c` (from
+/// [`VehicleModel::prepare`]): `Pv ← Gv Pv Gvᵀ + Gu Q Guᵀ`, `xv ← f(xv, u)`.
 #[inline]
 pub fn predict<S: LandmarkStore>(
     p: &mut Particle<S>,
     vehicle: &dyn VehicleModel,
-    u: &Control,
-    dt: f64,
+    c: &ControlStep,
     q: &Matrix2<f64>,
 ) {
-    let (gv, gu) = vehicle.jacobians(&p.pose, u, dt);
+    let (next, gv, gu) = vehicle.step(&p.pose, c);
     p.pv = symmetrize3(&(gv * p.pv * gv.transpose() + gu * q * gu.transpose()));
-    p.pose = vehicle.predict(&p.pose, u, dt);
+    p.pose = next;
 }
 
 /// The two pose Gaussians of one particle's proposal at one epoch.

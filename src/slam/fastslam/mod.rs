@@ -80,7 +80,7 @@ use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 use crate::slam::spd::{CHECK_EVERY, check_spd};
 use crate::slam::store::LandmarkStore;
-use crate::slam::vehicle::{Control, Pose, VehicleModel};
+use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
 use feature::Linearised;
 use fs2::ProposalGaussians;
@@ -416,9 +416,10 @@ impl<S: LandmarkStore> FastSlam<S> {
                     if let Event::Control { dt, u } = e {
                         let mut a = Moments::default();
                         let recorded = k < acc.len();
+                        let c = ctx.vehicle.prepare(u, *dt);
                         for (j, p) in ps.iter_mut().enumerate() {
                             let i = first + j;
-                            ctx.predict(i, p, u, *dt, ctx.event + k as u64);
+                            ctx.predict(i, p, &c, ctx.event + k as u64);
                             if recorded {
                                 a.add(&p.pose, &p.pv, weights[i]);
                             }
@@ -642,20 +643,19 @@ impl<S: LandmarkStore> FastSlam<S> {
 }
 
 impl Ctx<'_> {
-    /// The control step `(u, dt)` (event `event`) for particle `i`.
+    /// The control step `c` (event `event`) for particle `i`.
     fn predict<S: LandmarkStore>(
         &self,
         i: usize,
         p: &mut Particle<S>,
-        u: &Control,
-        dt: f64,
+        c: &ControlStep,
         event: u64,
     ) {
         if self.algorithm == Algorithm::FastSlam1 {
             let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
-            fs1::predict(p, self.vehicle, u, dt, &self.q_sqrt, &mut rng)
+            fs1::predict(p, self.vehicle, &c.u, c.dt, &self.q_sqrt, &mut rng)
         } else {
-            fs2::predict(p, self.vehicle, u, dt, &self.q)
+            fs2::predict(p, self.vehicle, c, &self.q)
         }
     }
 
