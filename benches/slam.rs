@@ -1,7 +1,8 @@
 //! FastSLAM benchmarks (one thread, inside a 1-thread rayon pool):
 //!
 //! - `fastslam2_loop/M`: FastSLAM 2.0 over one loop of the paper preset on
-//!   the built-in map, M = 10, 50, 100 particles;
+//!   the built-in map, M = 10, 50, 100 particles, one thread; the same on
+//!   process CPU time as `cpu/fastslam2_loop/M` (see `common/cpu_time.rs`);
 //! - `fastslam2_observation_step/M`: one observation epoch half-way round
 //!   the loop (divide by M for the time per particle per observation step);
 //! - `store_step/{tree,flat}/N`: one observation step (FastSLAM 2.0, M = 100
@@ -21,8 +22,11 @@
 
 mod common {
     pub mod corridor;
+    pub mod cpu_time;
 }
 
+use common::cpu_time::CpuTime;
+use criterion::measurement::Measurement;
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::optim::de::DeConfig;
 use metapf::optim::{WeightOptimizer, presets};
@@ -47,8 +51,17 @@ fn threads<R: Send>(n: usize, f: impl FnOnce() -> R + Send) -> R {
 }
 
 fn loop_bench(c: &mut Criterion) {
+    loop_group(c, "fastslam2_loop");
+}
+
+/// `fastslam2_loop` on process CPU time (`cpu/fastslam2_loop/M`).
+fn loop_bench_cpu(c: &mut Criterion<CpuTime>) {
+    loop_group(c, "cpu/fastslam2_loop");
+}
+
+fn loop_group<T: Measurement>(c: &mut Criterion<T>, name: &str) {
     let log = simulate(&Map::builtin(), &SimConfig::paper(), 1).expect("simulate");
-    let mut g = c.benchmark_group("fastslam2_loop");
+    let mut g = c.benchmark_group(name);
     g.sample_size(10);
     for m in [10, 50, 100] {
         let cfg = SlamConfig {
@@ -217,4 +230,9 @@ criterion_group!(
     de_epoch_bench,
     threads_bench
 );
-criterion_main!(benches);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(CpuTime);
+    targets = loop_bench_cpu
+}
+criterion_main!(benches, cpu_time);

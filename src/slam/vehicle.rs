@@ -209,6 +209,55 @@ mod tests {
         );
     }
 
+    /// `Bicycle::step` (one sin/cos of `φ + G`, the control's terms from
+    /// `prepare`) gives bit for bit the textbook formulas, each evaluated on
+    /// its own, and `predict`/`jacobians` (which go through it) too.
+    #[test]
+    fn step_is_the_separate_formulas_bit_for_bit() {
+        use crate::rng::stream;
+        use rand::RngExt;
+        let mut rng = stream(21, &[0]);
+        let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for _ in 0..2000 {
+            let car = Bicycle::new(rng.random_range(0.5..5.0)).unwrap();
+            let pose = Pose::new(
+                rng.random_range(-50.0..50.0),
+                rng.random_range(-50.0..50.0),
+                rng.random_range(-3.2..3.2),
+            );
+            let u = Control {
+                v: rng.random_range(-1.0..10.0),
+                g: rng.random_range(-0.6..0.6),
+            };
+            let dt = rng.random_range(0.001..0.5);
+            let (a, s, wb) = (pose.z + u.g, u.v * dt, car.wheelbase);
+            let x = Pose::new(
+                pose.x + s * a.cos(),
+                pose.y + s * a.sin(),
+                wrap_angle(pose.z + s * u.g.sin() / wb),
+            );
+            #[rustfmt::skip]
+            let gv = Matrix3::new(
+                1.0, 0.0, -s * a.sin(),
+                0.0, 1.0, s * a.cos(),
+                0.0, 0.0, 1.0,
+            );
+            #[rustfmt::skip]
+            let gu = Matrix3x2::new(
+                dt * a.cos(), -s * a.sin(),
+                dt * a.sin(), s * a.cos(),
+                dt * u.g.sin() / wb, s * u.g.cos() / wb,
+            );
+            let (x1, gv1, gu1) = car.step(&pose, &car.prepare(&u, dt));
+            assert_eq!(bits(x1.as_slice()), bits(x.as_slice()));
+            assert_eq!(bits(gv1.as_slice()), bits(gv.as_slice()));
+            assert_eq!(bits(gu1.as_slice()), bits(gu.as_slice()));
+            let (gv2, gu2) = car.jacobians(&pose, &u, dt);
+            assert_eq!(car.predict(&pose, &u, dt), x1);
+            assert_eq!((gv2, gu2), (gv1, gu1));
+        }
+    }
+
     #[test]
     fn predict_turns_and_wraps() {
         let car = Bicycle::new(4.0).unwrap();
