@@ -22,6 +22,8 @@
 
 mod common {
     pub mod corridor;
+    // Several groups here: the `main` is written below.
+    #[allow(unused_macros, unused_imports)]
     pub mod cpu_time;
 }
 
@@ -59,7 +61,10 @@ fn loop_bench_cpu(c: &mut Criterion<CpuTime>) {
     loop_group(c, "cpu/fastslam2_loop");
 }
 
-fn loop_group<T: Measurement>(c: &mut Criterion<T>, name: &str) {
+fn loop_group<T: Measurement + Sync>(c: &mut Criterion<T>, name: &str)
+where
+    T::Value: Send,
+{
     let log = simulate(&Map::builtin(), &SimConfig::paper(), 1).expect("simulate");
     let mut g = c.benchmark_group(name);
     g.sample_size(10);
