@@ -47,7 +47,9 @@ impl SearchPopulation {
         angles: &[bool],
         rng: &mut Rng,
     ) -> Result<Self> {
-        let mut p = Self::with_bounds(lower.to_vec(), upper.to_vec(), false, np, angles)?;
+        let d = angles.len();
+        let genomes = vec![0.0; np * d];
+        let mut p = Self::with_bounds(genomes, lower.to_vec(), upper.to_vec(), false, np, angles)?;
         for i in 0..np {
             p.randomize_row(i, rng);
         }
@@ -75,12 +77,11 @@ impl SearchPopulation {
         }
         let np = genomes.len() / d;
         let per_row = lower.len() != d;
-        let mut p = Self::with_bounds(lower, upper, per_row, np, angles)?;
-        p.genomes = genomes;
-        Ok(p)
+        Self::with_bounds(genomes, lower, upper, per_row, np, angles)
     }
 
     fn with_bounds(
+        genomes: Vec<f64>,
         lower: Vec<f64>,
         upper: Vec<f64>,
         per_row: bool,
@@ -110,7 +111,7 @@ impl SearchPopulation {
         Ok(Self {
             np,
             d,
-            genomes: vec![0.0; np * d],
+            genomes,
             fitness: vec![f64::INFINITY; np],
             lower,
             upper,
@@ -137,6 +138,12 @@ impl SearchPopulation {
         let d = self.d;
         let b = if self.per_row_bounds { i * d } else { 0 };
         (&self.lower[b..b + d], &self.upper[b..b + d])
+    }
+
+    /// The box shared by every row, if the box is not given per row.
+    #[inline]
+    pub(crate) fn shared_bounds(&self) -> Option<(&[f64], &[f64])> {
+        (!self.per_row_bounds).then(|| self.bounds(0))
     }
 
     /// Row `i`.

@@ -9,7 +9,7 @@
 
 use super::StrategyEntry;
 use super::selection::{StrategyPlan, StrategyUsage};
-use super::strategy::MutationContext;
+use super::strategy::{Builtin, MutationContext};
 use crate::error::{Error, Result};
 use crate::optim::search::{
     Limits, PopulationObjective, SearchPopulation, Spent, below, repair_gene, repair_keeps,
@@ -60,6 +60,8 @@ struct EntryMeta {
     skip: usize,
     /// Evaluations a mutant costs besides its trial.
     extra: usize,
+    /// The strategy by value when it is a built-in one (called statically).
+    builtin: Option<Builtin>,
 }
 
 /// The DE engine for one population of `NP` genomes of length `D`.
@@ -135,6 +137,7 @@ impl<'a> Evolver<'a> {
                 vectors: e.strategy.vectors(),
                 skip: e.strategy.first_vector().saturating_sub(1),
                 extra: e.strategy.evaluations_per_mutant(),
+                builtin: e.strategy.builtin(),
             })
             .collect::<Vec<_>>();
         let slots = meta.iter().map(|m| m.skip + m.vectors).max().unwrap_or(0);
@@ -227,80 +230,23 @@ impl<'a> Evolver<'a> {
             self.np,
             self.d
         );
-        let (np, d) = (self.np, self.d);
-        let (fixed, in_phase) = self.active();
-        let n_strategies = self.entries.len();
-        let best = pop.best();
-        let mut evaluations = 0;
-        let has_angles = pop.angles.iter().any(|&a| a);
-        let angles: &[bool] = if has_angles { &pop.angles } else { &[] };
-        let g = &pop.genomes[..np * d];
-        let fit = &pop.fitness[..np];
-        let used = &mut self.used[..np];
-        let trials = &mut self.trials[..np * d];
-        for i in 0..np {
-            let s = match fixed {
-                Some(s) => s,
-                None if n_strategies == 1 => 0,
-                None => below(rng, n_strategies),
-            };
-            used[i] = s;
-            let entry = &self.entries[s];
-            let meta = self.meta[s];
-            // x_r{first}.., distinct, != i, once per target; the slots
-            // before the strategy's first vector are unused (the target)
-            let r = &mut self.r[..meta.skip + meta.vectors];
-            r[..meta.skip].fill(i);
-            for n in 0..meta.vectors {
-                loop {
-                    let c = below(rng, np);
-                    if c != i && !r[meta.skip..meta.skip + n].contains(&c) {
-                        r[meta.skip + n] = c;
-                        break;
-                    }
-                }
-            }
-            let f = entry.f.draw(rng);
-            let cr = entry.cr.draw(rng);
-            let u = &mut trials[i * d..i * d + d];
-            let mut objective = |g: &[f64]| obj.evaluate(i, g);
-            let mut ctx = MutationContext {
-                genomes: g,
-                fitness: fit,
-                d,
-                angles,
-                target: i,
-                best,
-                r,
-                f,
-                rng,
-                objective: Some(&mut objective),
-                scratch: &mut self.scratch[..d],
-                evaluations: 0,
-            };
-            entry.strategy.mutate(&mut ctx, u);
-            evaluations += ctx.evaluations;
-            let x = &g[i * d..i * d + d];
-            // eq. 15: binomial crossover, gene j_rand always from the mutant
-            // (CR >= 1: every gene from the mutant, no draws); then eq. 16:
-            // bound repair of the mutant genes toward the target (a gene
-            // taken from the target is the target's own value), the heading
-            // included: relative to its box centre, wrapped when stored
-            let j_rand = if d > 1 { below(rng, d) } else { 0 };
-            let all = cr >= 1.0;
-            let (lo, hi) = pop.bounds(i);
-            let (lo, hi, ang) = (&lo[..d], &hi[..d], &pop.angles[..d]);
-            for j in 0..d {
-                if !all && j != j_rand && rng.random::<f64>() > cr {
-                    u[j] = x[j];
-                } else {
-                    u[j] = repair_gene(u[j], x[j], lo[j], hi[j], has_angles && ang[j], rng);
-                }
-            }
-        }
+        // The generator works on a local copy of the stream (kept in
+        // registers between the calls into the strategy) and, for the
+        // common genome lengths, on a constant `D`: the same code with the
+        // loops unrolled, the same draws in the same order.
+        let mut local = rng.clone();
+        let evaluations = match self.d {
+            3 => self.make_trials(pop, obj, &mut local, 3),
+            2 => self.make_trials(pop, obj, &mut local, 2),
+            d => self.make_trials(pop, obj, &mut local, d),
+        };
+        *rng = local;
+        let d = self.d;
+        let in_phase = self.active().1;
+        let mut evaluations = evaluations;
         obj.evaluate_rows(&self.trials, d, &mut self.trial_fit);
         sanitize(&mut self.trial_fit);
-        evaluations += np;
+        evaluations += self.np;
         // eq. 17: greedy selection, ties go to the trial
         let mut improved = 0;
         let usage = &mut self.usage;
@@ -331,6 +277,99 @@ impl<'a> Evolver<'a> {
             self.usage.select_winner(score, generations);
         }
         (improved, evaluations)
+    }
+
+    /// The trial vectors of one generation into `self.trials` (their
+    /// strategies into `self.used`); returns the evaluations the strategies
+    /// spent. `d == self.d`, passed so that an inlined call with a constant
+    /// specialises the loops.
+    #[inline(always)]
+    fn make_trials<O: PopulationObjective + ?Sized>(
+        &mut self,
+        pop: &SearchPopulation,
+        obj: &mut O,
+        rng: &mut Rng,
+        d: usize,
+    ) -> usize {
+        let np = self.np;
+        let (fixed, _) = self.active();
+        let n_strategies = self.entries.len();
+        let best = pop.best();
+        let mut evaluations = 0;
+        let has_angles = pop.angles.iter().any(|&a| a);
+        let angles: &[bool] = if has_angles { &pop.angles } else { &[] };
+        let ang = &pop.angles[..d];
+        let g = &pop.genomes[..np * d];
+        let fit = &pop.fitness[..np];
+        let used = &mut self.used[..np];
+        let trials = &mut self.trials[..np * d];
+        let (entries, metas) = (self.entries, &self.meta[..]);
+        let (slots, scratch) = (&mut self.r[..], &mut self.scratch[..d]);
+        let shared_box = pop.shared_bounds();
+        for i in 0..np {
+            let s = match fixed {
+                Some(s) => s,
+                None if n_strategies == 1 => 0,
+                None => below(rng, n_strategies),
+            };
+            used[i] = s;
+            let entry = &entries[s];
+            let meta = metas[s];
+            // x_r{first}.., distinct, != i, once per target; the slots
+            // before the strategy's first vector are unused (the target)
+            let r = &mut slots[..meta.skip + meta.vectors];
+            let (below_first, drawn) = r.split_at_mut(meta.skip);
+            below_first.fill(i);
+            for n in 0..drawn.len() {
+                drawn[n] = loop {
+                    let c = below(rng, np);
+                    if c != i && drawn[..n].iter().all(|&q| q != c) {
+                        break c;
+                    }
+                };
+            }
+            let f = entry.f.draw(rng);
+            let cr = entry.cr.draw(rng);
+            let u = &mut trials[i * d..i * d + d];
+            let mut objective = |g: &[f64]| obj.evaluate(i, g);
+            let mut ctx = MutationContext {
+                genomes: g,
+                fitness: fit,
+                d,
+                angles,
+                target: i,
+                best,
+                r,
+                f,
+                rng,
+                objective: Some(&mut objective),
+                scratch,
+                evaluations: 0,
+            };
+            match &meta.builtin {
+                Some(b) => b.mutate(&mut ctx, u),
+                None => entry.strategy.mutate(&mut ctx, u),
+            }
+            evaluations += ctx.evaluations;
+            let x = &g[i * d..i * d + d];
+            // eq. 15: binomial crossover, gene j_rand always from the mutant
+            // (CR >= 1: every gene from the mutant, no draws); then eq. 16:
+            // bound repair of the mutant genes toward the target (a gene
+            // taken from the target is the target's own value), the heading
+            // included: relative to its box centre, wrapped when stored
+            let j_rand = if d > 1 { below(rng, d) } else { 0 };
+            let all = cr >= 1.0;
+            let (lo, hi) = shared_box.unwrap_or_else(|| pop.bounds(i));
+            let (lo, hi) = (&lo[..d], &hi[..d]);
+            for j in 0..d {
+                if !all && j != j_rand && rng.random::<f64>() > cr {
+                    u[j] = x[j];
+                } else {
+                    u[j] = repair_gene(u[j], x[j], lo[j], hi[j], has_angles && ang[j], rng);
+                }
+            }
+        }
+        evaluations
     }
 
     /// When `pop` is a fixed point of every later generation (see

@@ -1,4 +1,4 @@
-use super::{MutationContext, MutationStrategy};
+use super::{Builtin, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// DE/best/1, eq. 11 (and the first MDE strategy, eq. 18a):
@@ -15,7 +15,10 @@ impl MutationStrategy for Best1 {
     fn vectors(&self) -> usize {
         2
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Best1(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (r1, r2, best) = (&c.x_r(1)[..n], &c.x_r(2)[..n], &c.x_best()[..n]);

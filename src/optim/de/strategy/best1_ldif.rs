@@ -1,4 +1,4 @@
-use super::{DifferenceRanking, MutationContext, MutationStrategy};
+use super::{Builtin, DifferenceRanking, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// Eq. 18b: `v = x_best + F·LDIF`, LDIF the lower-objective one of
@@ -25,7 +25,10 @@ impl MutationStrategy for Best1Ldif {
     fn evaluations_per_mutant(&self) -> usize {
         self.ranking.evaluations()
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Best1Ldif(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (lo, hi) = if self.ranking.rank(c) { (2, 3) } else { (4, 5) };

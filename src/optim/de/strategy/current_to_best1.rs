@@ -1,4 +1,4 @@
-use super::{MutationContext, MutationStrategy};
+use super::{Builtin, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// DE/current-to-best/1, eq. 14:
@@ -15,7 +15,10 @@ impl MutationStrategy for CurrentToBest1 {
     fn vectors(&self) -> usize {
         2
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::CurrentToBest1(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (r1, r2) = (&c.x_r(1)[..n], &c.x_r(2)[..n]);

@@ -1,4 +1,4 @@
-use super::{MutationContext, MutationStrategy};
+use super::{Builtin, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// Eq. 18c: `v = mean(x_r1, x_best) + F·mean(HDIF, LDIF)`, with
@@ -20,7 +20,10 @@ impl MutationStrategy for MeanHdifLdif {
     fn vectors(&self) -> usize {
         5
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::MeanHdifLdif(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (r1, r2, r3) = (&c.x_r(1)[..n], &c.x_r(2)[..n], &c.x_r(3)[..n]);

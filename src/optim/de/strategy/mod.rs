@@ -139,6 +139,43 @@ pub trait MutationStrategy: CloneStrategy + Send + Sync + std::fmt::Debug {
     }
     /// Writes the mutant vector into `out` (`out.len() == D`).
     fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]);
+    /// A built-in strategy returns a copy of itself, so that the engine
+    /// calls its [`MutationStrategy::mutate`] directly, inlined into the
+    /// generation loop, instead of through the trait object (same code,
+    /// same result). Any other strategy keeps the default `None`.
+    fn builtin(&self) -> Option<Builtin> {
+        None
+    }
+}
+
+/// One of the built-in strategies, by value (see
+/// [`MutationStrategy::builtin`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub enum Builtin {
+    Rand1(Rand1),
+    Best1(Best1),
+    Rand2(Rand2),
+    Best2(Best2),
+    CurrentToBest1(CurrentToBest1),
+    Best1Ldif(Best1Ldif),
+    MeanHdifLdif(MeanHdifLdif),
+}
+
+impl Builtin {
+    /// The strategy's [`MutationStrategy::mutate`], statically dispatched.
+    #[inline(always)]
+    pub fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]) {
+        match self {
+            Builtin::Rand1(s) => s.mutate(ctx, out),
+            Builtin::Best1(s) => s.mutate(ctx, out),
+            Builtin::Rand2(s) => s.mutate(ctx, out),
+            Builtin::Best2(s) => s.mutate(ctx, out),
+            Builtin::CurrentToBest1(s) => s.mutate(ctx, out),
+            Builtin::Best1Ldif(s) => s.mutate(ctx, out),
+            Builtin::MeanHdifLdif(s) => s.mutate(ctx, out),
+        }
+    }
 }
 
 /// Boxed copies of a [`MutationStrategy`]; implemented for every `Clone`

@@ -1,4 +1,4 @@
-use super::{MutationContext, MutationStrategy};
+use super::{Builtin, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// DE/rand/1, eq. 10: `v = x_r1 + F·(x_r2 − x_r3)`.
@@ -14,7 +14,10 @@ impl MutationStrategy for Rand1 {
     fn vectors(&self) -> usize {
         3
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Rand1(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (r1, r2, r3) = (&c.x_r(1)[..n], &c.x_r(2)[..n], &c.x_r(3)[..n]);

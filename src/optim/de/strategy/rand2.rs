@@ -1,4 +1,4 @@
-use super::{MutationContext, MutationStrategy};
+use super::{Builtin, MutationContext, MutationStrategy};
 use serde::{Deserialize, Serialize};
 
 /// DE/rand/2, eq. 12: `v = x_r1 + F·(x_r2 − x_r3) + F·(x_r4 − x_r5)`
@@ -15,7 +15,10 @@ impl MutationStrategy for Rand2 {
     fn vectors(&self) -> usize {
         5
     }
-    #[inline]
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Rand2(*self))
+    }
+    #[inline(always)]
     fn mutate(&self, c: &mut MutationContext<'_>, out: &mut [f64]) {
         let n = out.len();
         let (r1, r2, r3) = (&c.x_r(1)[..n], &c.x_r(2)[..n], &c.x_r(3)[..n]);
