@@ -105,6 +105,18 @@ pub trait GenomeProblem: Sync {
     /// Objective (to minimise) of genome `g` evaluated in particle `i`'s
     /// context.
     fn objective(&self, i: usize, g: &[f64]) -> f64;
+    /// The objectives of several genomes (`genomes` holds rows of
+    /// [`GenomeProblem::dim`]), all in particle `i`'s context, into `out`
+    /// (one value per row). By default [`GenomeProblem::objective`] row by
+    /// row; a problem may override it to gather what depends only on `i`
+    /// once per call (a per-particle population calls it once per
+    /// generation). It must give exactly what `objective` gives.
+    fn objectives(&self, i: usize, genomes: &[f64], out: &mut [f64]) {
+        let d = self.dim();
+        for (g, o) in genomes.chunks_exact(d).zip(out.iter_mut()) {
+            *o = self.objective(i, g);
+        }
+    }
     /// Whether dimension `j` is an angle. An angle gene is bounded like any
     /// other (eq. 16 on every gene): it is taken as `c + wrap(g − c)`
     /// relative to its box centre `c`, repaired into the box and stored

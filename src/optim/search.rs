@@ -269,6 +269,10 @@ impl PopulationObjective for OneParticleObjective<'_> {
     fn evaluate(&mut self, _row: usize, genome: &[f64]) -> f64 {
         self.problem.objective(self.particle, genome)
     }
+    #[inline]
+    fn evaluate_rows(&mut self, genomes: &[f64], _d: usize, out: &mut [f64]) {
+        self.problem.objectives(self.particle, genomes, out);
+    }
 }
 
 /// Early stop: the run ends when the best objective has not improved by

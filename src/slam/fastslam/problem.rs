@@ -140,20 +140,31 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
     /// configured [`FitnessCovariance`]).
     #[inline]
     pub fn objective_at(&self, i: usize, g: &Pose) -> f64 {
-        if self.missing[i] {
-            return f64::INFINITY;
+        self.particle_objective(i)(g)
+    }
+
+    /// The eq. 21 objective of particle `i` as a function of the pose,
+    /// with what depends only on `i` looked up once.
+    #[inline(always)]
+    fn particle_objective(&self, i: usize) -> impl Fn(&Pose) -> f64 + '_ {
+        let missing = self.missing[i];
+        let base = self.sf_norm.get(i).copied().unwrap_or(0.0);
+        let features = &self.features[self.first[i]..self.first[i + 1]];
+        let prior = self.with_prior.then(|| self.priors[i].as_ref());
+        move |g: &Pose| {
+            if missing {
+                return f64::INFINITY;
+            }
+            let mut f = base;
+            for k in features {
+                let nu = innovation(&k.z, &observe(g, &k.mean));
+                f += 0.5 * (k.w * nu).dot(&nu);
+            }
+            if let Some(prior) = prior {
+                f -= prior.map_or(f64::NEG_INFINITY, |pr| pr.log_density(g));
+            }
+            if f.is_nan() { f64::INFINITY } else { f }
         }
-        let mut f = self.sf_norm.get(i).copied().unwrap_or(0.0);
-        for k in &self.features[self.first[i]..self.first[i + 1]] {
-            let nu = innovation(&k.z, &observe(g, &k.mean));
-            f += 0.5 * (k.w * nu).dot(&nu);
-        }
-        if self.with_prior {
-            f -= self.priors[i]
-                .as_ref()
-                .map_or(f64::NEG_INFINITY, |pr| pr.log_density(g));
-        }
-        if f.is_nan() { f64::INFINITY } else { f }
     }
 }
 
@@ -166,6 +177,12 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
     }
     fn objective(&self, i: usize, g: &[f64]) -> f64 {
         self.objective_at(i, &Pose::new(g[0], g[1], g[2]))
+    }
+    fn objectives(&self, i: usize, genomes: &[f64], out: &mut [f64]) {
+        let f = self.particle_objective(i);
+        for (g, o) in genomes.chunks_exact(3).zip(out.iter_mut()) {
+            *o = f(&Pose::new(g[0], g[1], g[2]));
+        }
     }
     fn is_angle(&self, j: usize) -> bool {
         j == 2
