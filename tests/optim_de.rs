@@ -609,3 +609,109 @@ fn np_too_small_for_a_strategy_is_an_error_not_a_panic() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A built-in strategy behind a wrapper that hides [`MutationStrategy::builtin`],
+/// so the engine calls it through the trait object (as it calls a strategy
+/// of another crate).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct Opaque(Box<dyn MutationStrategy>);
+
+#[typetag::serde(name = "test/opaque")]
+impl MutationStrategy for Opaque {
+    fn name(&self) -> String {
+        self.0.name()
+    }
+    fn vectors(&self) -> usize {
+        self.0.vectors()
+    }
+    fn first_vector(&self) -> usize {
+        self.0.first_vector()
+    }
+    fn evaluations_per_mutant(&self) -> usize {
+        self.0.evaluations_per_mutant()
+    }
+    fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]) {
+        self.0.mutate(ctx, out)
+    }
+}
+
+/// Runs `generations` generations of `entries` under `plan` on a population
+/// of `d` genes (the last one an angle), returning genomes, objectives, the
+/// usage record and the state of the stream afterwards.
+fn run_plan(
+    entries: &[StrategyEntry],
+    plan: StrategyPlan,
+    d: usize,
+    generations: usize,
+) -> (Vec<u64>, Vec<u64>, String, u64) {
+    let mut angles = vec![false; d];
+    angles[d - 1] = true;
+    let mut rng = stream(5, &[d as u64]);
+    let (lo, hi) = (vec![-2.0; d], vec![3.0; d]);
+    let mut pop = SearchPopulation::uniform(&lo, &hi, 12, &angles, &mut rng).unwrap();
+    let mut obj = |_: usize, g: &[f64]| g.iter().map(|v| (v - 0.5).powi(2)).sum::<f64>();
+    pop.evaluate_all(&mut obj);
+    let mut ev = Evolver::new(entries, 12, d, plan).unwrap();
+    for _ in 0..generations {
+        ev.generation(&mut pop, &mut obj, &mut rng);
+    }
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    (
+        bits(&pop.genomes),
+        bits(&pop.fitness),
+        format!("{:?}", ev.usage()),
+        rng.random::<u64>(),
+    )
+}
+
+#[test]
+fn builtin_strategies_called_statically_equal_the_trait_object_path() {
+    let pools = (
+        Param::Pool(vec![0.3, 0.7, 1.1]),
+        Param::Pool(vec![0.2, 0.9]),
+    );
+    for d in 1..=4 {
+        for s in builtin() {
+            assert!(s.builtin().is_some(), "{} is built in", s.name());
+            let direct = [StrategyEntry {
+                strategy: s.clone(),
+                f: pools.0.clone(),
+                cr: pools.1.clone(),
+            }];
+            let opaque = [StrategyEntry {
+                strategy: Box::new(Opaque(s.clone())),
+                f: pools.0.clone(),
+                cr: pools.1.clone(),
+            }];
+            assert!(opaque[0].strategy.builtin().is_none());
+            assert_eq!(
+                run_plan(&direct, StrategyPlan::Fixed(0), d, 30),
+                run_plan(&opaque, StrategyPlan::Fixed(0), d, 30),
+                "{} at D = {d}",
+                s.name()
+            );
+        }
+        // the selection phase: every target draws one of several strategies
+        let mix = |wrap: bool| -> Vec<StrategyEntry> {
+            presets::mde_fastslam2()
+                .strategies
+                .into_iter()
+                .map(|mut e| {
+                    if wrap {
+                        e.strategy = Box::new(Opaque(e.strategy));
+                    }
+                    e
+                })
+                .collect()
+        };
+        let plan = StrategyPlan::Phase {
+            generations: 10,
+            score: SelectionScore::default(),
+        };
+        assert_eq!(
+            run_plan(&mix(false), plan, d, 30),
+            run_plan(&mix(true), plan, d, 30),
+            "MDE at D = {d}"
+        );
+    }
+}
