@@ -11,10 +11,19 @@
 //!   with a per-particle stage of NP = 10 and G_max = 50 (the presets
 //!   otherwise), and the plain filter for reference.
 //!
+//! `cpu/de_generation/<strategy>` is the same on process CPU time (see
+//! `common/cpu_time.rs`), the figure to quote on a shared machine.
+//!
 //! ```text
 //! cargo bench --bench optim -- --warm-up-time 1 --measurement-time 3
 //! ```
 
+mod common {
+    #[allow(unused_macros, unused_imports)]
+    pub mod cpu_time;
+}
+
+use criterion::measurement::Measurement;
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::filter::FilterBuilder;
 use metapf::model::library::Ungm;
@@ -32,7 +41,15 @@ fn sphere(_: usize, x: &[f64]) -> f64 {
 }
 
 fn de_generation(c: &mut Criterion) {
-    let mut group = c.benchmark_group("de_generation");
+    de_generation_on(c, "de_generation");
+}
+
+fn cpu_de_generation(c: &mut Criterion<common::cpu_time::CpuTime>) {
+    de_generation_on(c, "cpu/de_generation");
+}
+
+fn de_generation_on<W: Measurement>(c: &mut Criterion<W>, name: &str) {
+    let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(NP as u64));
     let mut rng = stream(1, &[0]);
     let mut pop =
@@ -103,4 +120,9 @@ fn ungm_filter(c: &mut Criterion) {
 }
 
 criterion_group!(benches, de_generation, ungm_filter);
-criterion_main!(benches);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(common::cpu_time::CpuTime);
+    targets = cpu_de_generation
+}
+criterion_main!(benches, cpu_time);
