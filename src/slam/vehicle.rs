@@ -109,17 +109,12 @@ impl VehicleModel for Bicycle {
     /// Terms `[V dt, V dt sin(G) / WB, dt sin(G) / WB, V dt cos(G) / WB]`.
     #[inline]
     fn prepare(&self, u: &Control, dt: f64) -> ControlStep {
-        let s = u.v * dt;
-        let wb = self.wheelbase;
+        let (s, wb) = (u.v * dt, self.wheelbase);
+        let (sg, cg) = (u.g.sin(), u.g.cos());
         ControlStep {
             u: *u,
             dt,
-            terms: [
-                s,
-                s * u.g.sin() / wb,
-                dt * u.g.sin() / wb,
-                s * u.g.cos() / wb,
-            ],
+            terms: [s, s * sg / wb, dt * sg / wb, s * cg / wb],
         }
     }
 

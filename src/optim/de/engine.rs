@@ -230,20 +230,19 @@ impl<'a> Evolver<'a> {
             self.np,
             self.d
         );
-        // The generator works on a local copy of the stream (kept in
-        // registers between the calls into the strategy) and, for the
-        // common genome lengths, on a constant `D`: the same code with the
-        // loops unrolled, the same draws in the same order.
+        let (fixed, in_phase) = self.active();
+        // The generator works on a local copy of the stream (not behind
+        // the caller's reference, so it need not be reloaded after every
+        // store) and, for the common genome lengths, on a constant `D`:
+        // the same code specialised, the same draws in the same order.
         let mut local = rng.clone();
-        let evaluations = match self.d {
-            3 => self.make_trials(pop, obj, &mut local, 3),
-            2 => self.make_trials(pop, obj, &mut local, 2),
-            d => self.make_trials(pop, obj, &mut local, d),
+        let mut evaluations = match self.d {
+            3 => self.make_trials(pop, obj, &mut local, fixed, 3),
+            2 => self.make_trials(pop, obj, &mut local, fixed, 2),
+            d => self.make_trials(pop, obj, &mut local, fixed, d),
         };
         *rng = local;
         let d = self.d;
-        let in_phase = self.active().1;
-        let mut evaluations = evaluations;
         obj.evaluate_rows(&self.trials, d, &mut self.trial_fit);
         sanitize(&mut self.trial_fit);
         evaluations += self.np;
@@ -280,8 +279,9 @@ impl<'a> Evolver<'a> {
     }
 
     /// The trial vectors of one generation into `self.trials` (their
-    /// strategies into `self.used`); returns the evaluations the strategies
-    /// spent. `d == self.d`, passed so that an inlined call with a constant
+    /// strategies into `self.used`), every target using strategy `fixed`
+    /// or drawing one; returns the evaluations the strategies spent.
+    /// `d == self.d`, passed so that an inlined call with a constant
     /// specialises the loops.
     #[inline(always)]
     fn make_trials<O: PopulationObjective + ?Sized>(
@@ -289,10 +289,10 @@ impl<'a> Evolver<'a> {
         pop: &SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
+        fixed: Option<usize>,
         d: usize,
     ) -> usize {
         let np = self.np;
-        let (fixed, _) = self.active();
         let n_strategies = self.entries.len();
         let best = pop.best();
         let mut evaluations = 0;
