@@ -17,7 +17,7 @@ use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
     EarlyStop, Param, Scope, WeightOptimizer, WeightUpdate, minimize, objective::Rastrigin, presets,
 };
-use optim_common::{Bowls, run_once};
+use optim_common::{Bowls, WithPrior, run_once};
 
 #[test]
 fn de_fastslam_preset_is_the_papers() {
@@ -179,30 +179,11 @@ fn zoo() -> Vec<Box<dyn WeightOptimizer>> {
     zoo
 }
 
-/// A problem with a prior so that DE-MC runs too.
-struct WithPrior(Bowls);
-
-impl metapf::optim::GenomeProblem for WithPrior {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn len(&self) -> usize {
-        self.0.len()
-    }
-    fn objective(&self, i: usize, g: &[f64]) -> f64 {
-        self.0.objective(i, g)
-    }
-    fn bounds(&self, i: usize, lo: &mut [f64], hi: &mut [f64]) {
-        self.0.bounds(i, lo, hi)
-    }
-    fn log_prior(&self, _i: usize, g: &[f64]) -> Option<f64> {
-        Some(-0.5 * g.iter().map(|v| v * v).sum::<f64>())
-    }
-}
-
 #[test]
 fn every_config_round_trips_to_the_same_results() {
-    let problem = WithPrior(Bowls::new(12, 3, 5));
+    let problem = WithPrior(Bowls::new(12, 3, 5), |g| {
+        -0.5 * g.iter().map(|v| v * v).sum::<f64>()
+    });
     let start = problem.0.starts.clone();
     for opt in zoo() {
         let toml = to_toml_string(opt.as_ref()).unwrap();

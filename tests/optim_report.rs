@@ -8,11 +8,10 @@ use metapf::optim::de::DeConfig;
 use metapf::optim::demc::DeMcConfig;
 use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
-    EarlyStop, GenomeProblem, Limits, Minimizer, OptimReport, SearchPopulation, Termination,
-    presets,
+    EarlyStop, Limits, Minimizer, OptimReport, SearchPopulation, Termination, presets,
 };
 use metapf::rng::stream;
-use optim_common::{Bowls, run_once};
+use optim_common::{Bowls, WithPrior, run_once};
 
 #[test]
 fn g_max_early_stop_and_fixed_point_are_told_apart() {
@@ -88,30 +87,9 @@ fn an_evaluation_budget_is_a_termination_of_its_own() {
     assert_eq!(s.termination, Some(Termination::MaxEvaluations));
 }
 
-/// [`Bowls`] with a flat prior (what the DE-MC move needs).
-struct FlatPrior(Bowls);
-
-impl GenomeProblem for FlatPrior {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn len(&self) -> usize {
-        self.0.len()
-    }
-    fn objective(&self, i: usize, g: &[f64]) -> f64 {
-        self.0.objective(i, g)
-    }
-    fn bounds(&self, i: usize, lower: &mut [f64], upper: &mut [f64]) {
-        self.0.bounds(i, lower, upper)
-    }
-    fn log_prior(&self, _: usize, _: &[f64]) -> Option<f64> {
-        Some(0.0)
-    }
-}
-
 #[test]
 fn metropolis_moves_report_their_acceptance_rate_as_a_value() {
-    let problem = FlatPrior(Bowls::new(9, 1, 2));
+    let problem = WithPrior(Bowls::new(9, 1, 2), |_| 0.0);
     let start = problem.0.starts.clone();
     let mut demc = DeMcConfig::default();
     let out = run_once(&mut demc, &problem, &start, 1, 0);

@@ -121,3 +121,25 @@ pub fn run_once(
         report,
     }
 }
+
+/// [`Bowls`] with a log prior (what the DE-MC move needs): `log_prior(g)`
+/// for every particle.
+pub struct WithPrior(pub Bowls, pub fn(&[f64]) -> f64);
+
+impl GenomeProblem for WithPrior {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn objective(&self, i: usize, g: &[f64]) -> f64 {
+        self.0.objective(i, g)
+    }
+    fn bounds(&self, i: usize, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.bounds(i, lower, upper)
+    }
+    fn log_prior(&self, _: usize, g: &[f64]) -> Option<f64> {
+        Some((self.1)(g))
+    }
+}
