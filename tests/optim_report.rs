@@ -28,6 +28,8 @@ fn g_max_early_stop_and_fixed_point_are_told_apart() {
         out.report.single_termination(),
         Some(Termination::MaxGenerations)
     );
+    // each of the 7 swarms lowered its best at least once, at most at G_max
+    assert!((7..=7 * 33).contains(&out.report.improving_generations));
 
     // no generation can improve the best by more than 1e9: every
     // population stops after its first generation
@@ -56,6 +58,7 @@ fn g_max_early_stop_and_fixed_point_are_told_apart() {
     assert_eq!(out.report.termination, [(Termination::FixedPoint, 7)]);
     assert_eq!(out.report.generations, 50);
     assert!(out.report.skipped_generations > 0);
+    assert_eq!(out.report.improving_generations, 0);
     // without the exit: the same population runs all 50 generations
     de.exact_exit = false;
     let out = run_once(&mut de, &flat, &start, 1, 0);
@@ -125,4 +128,81 @@ fn reports_count_terminations_in_order_and_round_trip() {
     assert!(json.contains("\"max-generations\""), "{json}");
     let back: OptimReport = serde_json::from_str(&json).unwrap();
     assert_eq!(back, r);
+}
+
+/// `SearchResult::last_improvement` of `engine` on a 3-D sphere from
+/// `seed`, with the best-objective trace it pushed.
+fn last_improvement_and_trace<E: metapf::optim::PopulationSearch>(
+    engine: &E,
+    half: f64,
+    seed: u64,
+) -> (usize, f64, Vec<f64>) {
+    let np = engine.population_size();
+    let mut rng = stream(seed, &[0]);
+    let mut pop = SearchPopulation::uniform(
+        &[0.3 - half; 3],
+        &[0.3 + half; 3],
+        np,
+        &[false; 3],
+        &mut rng,
+    )
+    .unwrap();
+    let mut sphere = |_: usize, g: &[f64]| g.iter().map(|v| v * v).sum::<f64>();
+    pop.evaluate_all(&mut sphere);
+    let start = pop.fitness[pop.best()];
+    let mut trace = Vec::new();
+    let limits = Limits {
+        g_max: 200,
+        max_evaluations: None,
+        early_stop: None,
+    };
+    let r = engine
+        .search(&mut pop, &mut sphere, &mut rng, limits, Some(&mut trace))
+        .unwrap();
+    (r.last_improvement, start, trace)
+}
+
+/// The last generation whose best is below the generation before it
+/// (counted from 1; 0 when none), read off a trace.
+fn last_decrease(start: f64, trace: &[f64]) -> usize {
+    let mut before = start;
+    let mut last = 0;
+    for (g, &b) in trace.iter().enumerate() {
+        if b < before {
+            last = g + 1;
+        }
+        before = b;
+    }
+    last
+}
+
+#[test]
+fn last_improvement_is_the_last_generation_that_lowered_the_best() {
+    use metapf::optim::ScopedOptimizer;
+    use metapf::optim::ga::GaConfig;
+    let de = DeConfig {
+        g_max: 200,
+        ..presets::de_fastslam()
+    };
+    let mde = presets::mde_fastslam2();
+    let pso = PsoConfig::default();
+    let ga = GaConfig::default();
+    for seed in 0..4 {
+        let runs = [
+            ("DE", last_improvement_and_trace(&*de.engine(), 1.0, seed)),
+            ("MDE", last_improvement_and_trace(&*mde.engine(), 1.0, seed)),
+            ("PSO", last_improvement_and_trace(&*pso.engine(), 1.0, seed)),
+            ("GA", last_improvement_and_trace(&*ga.engine(), 1.0, seed)),
+        ];
+        for (name, (last, start, trace)) in runs {
+            assert_eq!(trace.len(), 200, "{name}");
+            assert_eq!(last, last_decrease(start, &trace), "{name}, seed {seed}");
+            // a sphere from a box of width 2 improves at least once
+            assert!(last > 0, "{name}, seed {seed}");
+        }
+    }
+    // a box of width 0: no generation can improve; DE's exact exit skips
+    // the rest, which improve nothing either
+    let (last, start, trace) = last_improvement_and_trace(&*de.engine(), 0.0, 1);
+    assert_eq!((last, last_decrease(start, &trace)), (0, 0));
 }

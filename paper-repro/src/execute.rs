@@ -235,10 +235,26 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         } else {
             None
         },
+        last_improvement_mean: if with_opt {
+            last_improvement_mean(&r.optimizer)
+        } else {
+            None
+        },
         strategy: r.strategy.clone(),
         selected_at: r.selected_at,
         wall_time_s: r.wall_time_s,
     }
+}
+
+/// `Σ improving_generations / Σ searches` over a run's optimiser reports
+/// (`None` when no search ran).
+fn last_improvement_mean(reports: &[metapf::optim::OptimReport]) -> Option<f64> {
+    let searches: usize = reports
+        .iter()
+        .flat_map(|o| o.termination.iter().map(|&(_, n)| n))
+        .sum();
+    let improving: usize = reports.iter().map(|o| o.improving_generations).sum();
+    (searches > 0).then(|| improving as f64 / searches as f64)
 }
 
 fn series_of(algorithm: String, job: &Job, log: &SlamLog, r: &RunResult) -> Series {

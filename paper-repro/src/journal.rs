@@ -134,6 +134,7 @@ mod tests {
             pose_spread_mean: None,
             generations_mean: None,
             generations_max: None,
+            last_improvement_mean: None,
             strategy: None,
             selected_at: None,
             wall_time_s: 0.5,

@@ -73,6 +73,12 @@ pub struct RunRecord {
     pub generations_mean: Option<f64>,
     /// Most optimiser generations in one epoch.
     pub generations_max: Option<usize>,
+    /// Mean over the optimiser's searches (one per particle and epoch in
+    /// the per-particle scope) of the last generation that lowered the
+    /// search's best objective: how far into its generations a search still
+    /// improved. Absent in records written before it existed.
+    #[serde(default, with = "crate::float::opt")]
+    pub last_improvement_mean: Option<f64>,
     /// The winning mutation strategy of a multi-strategy DE, if any.
     pub strategy: Option<String>,
     /// When it was selected (generation or filter step), if any.

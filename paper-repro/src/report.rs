@@ -163,7 +163,9 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
          robust to collapsed particle sets); ESS before the resampling check; “distinct” = \
          distinct particles after the resampling check of each epoch that re-observed a landmark (M when it \
          did not resample); pose spread = √trace of the weighted xy covariance of the particle poses; \
-         generations = optimiser generations per observation epoch.\n"
+         generations = optimiser generations per observation epoch; last improving generation = the \
+         last generation that lowered a search's best objective, averaged over the searches (one per \
+         particle and epoch): after it, a search's best objective value no longer changed.\n"
     );
     let _ = writeln!(s, "{}", tables::summary_table(exp, cells, true).markdown());
     if exp.algorithms.len() > 1 {

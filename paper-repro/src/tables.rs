@@ -226,6 +226,8 @@ pub struct Diagnostics {
     pub generations_mean: Option<f64>,
     /// Most generations in one epoch.
     pub generations_max: Option<usize>,
+    /// Mean last improving generation of a search.
+    pub last_improvement_mean: Option<f64>,
     /// Winning strategies with their counts, most frequent first.
     pub strategies: Vec<(String, usize)>,
 }
@@ -258,6 +260,7 @@ pub fn diagnostics(cell: &[&RunRecord]) -> Diagnostics {
         spread: avg(&|r| r.pose_spread_mean),
         generations_mean: avg(&|r| r.generations_mean),
         generations_max: cell.iter().filter_map(|r| r.generations_max).max(),
+        last_improvement_mean: avg(&|r| r.last_improvement_mean),
         strategies,
     }
 }
@@ -283,6 +286,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "pose_spread_mean_m",
         "generations_mean",
         "generations_max",
+        "last_improvement_mean",
         "strategy_winners",
     ];
     let titles = [
@@ -302,6 +306,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "Pose spread [m]",
         "Generations (mean)",
         "Generations (max)",
+        "Last improving generation (mean)",
         "Strategy winners",
     ];
     let mut rows = Vec::new();
@@ -331,6 +336,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
             fmt(d.spread),
             fmt(d.generations_mean),
             d.generations_max.map(|v| v.to_string()).unwrap_or_default(),
+            fmt(d.last_improvement_mean),
             winners.join("; "),
         ]);
     }

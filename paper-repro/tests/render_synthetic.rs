@@ -55,6 +55,7 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         pose_spread_mean: Some(0.1),
         generations_mean: None,
         generations_max: None,
+        last_improvement_mean: None,
         strategy: (alg == "Better").then(|| "best/1".to_string()),
         selected_at: None,
         wall_time_s: 0.5,

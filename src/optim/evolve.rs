@@ -233,13 +233,7 @@ impl<T: Evolve> PopulationSearch for T {
         let ran = run_generations(pop, limits, cost, trace, |pop| {
             Spent::evaluations(self.evolve(&mut state, pop, &mut obj, rng))
         });
-        Ok(SearchResult {
-            generations: ran.generations,
-            evaluations: ran.evaluations,
-            skipped: ran.skipped,
-            termination: ran.termination,
-            extra: (),
-        })
+        Ok(ran.result(()))
     }
 }
 

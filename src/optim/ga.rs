@@ -213,13 +213,7 @@ impl PopulationSearch for GaConfig {
             std::mem::swap(&mut pop.fitness, &mut fnext);
             Spent::evaluations(np)
         });
-        Ok(SearchResult {
-            generations: ran.generations,
-            evaluations: ran.evaluations,
-            skipped: ran.skipped,
-            termination: ran.termination,
-            extra: (),
-        })
+        Ok(ran.result(()))
     }
 }
 

@@ -151,13 +151,7 @@ impl PopulationSearch for PsoConfig {
             }
             Spent::evaluations(np)
         });
-        Ok(SearchResult {
-            generations: ran.generations,
-            evaluations: ran.evaluations,
-            skipped: ran.skipped,
-            termination: ran.termination,
-            extra: (),
-        })
+        Ok(ran.result(()))
     }
 }
 

@@ -54,6 +54,12 @@ pub struct OptimReport {
     /// see [`crate::optim::de::RunStats`]).
     #[serde(default)]
     pub skipped_generations: usize,
+    /// Summed over the populations, the last generation that lowered a
+    /// population's best objective ([`crate::optim::SearchResult::last_improvement`]);
+    /// divided by the number of searches (the counts in `termination`),
+    /// how far into `G_max` the searches still improved.
+    #[serde(default)]
+    pub improving_generations: usize,
     /// Particles whose genome changed.
     pub moved: usize,
     /// Why the searches stopped: `(reason, how many searches)` in

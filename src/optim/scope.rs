@@ -60,6 +60,11 @@ pub struct SearchResult<X> {
     pub skipped: usize,
     /// Why the search stopped.
     pub termination: Termination,
+    /// The last generation (counted from 1) that lowered the population's
+    /// best objective; 0 when none did. After it the best objective value
+    /// stayed as it was (genomes may still change: ties, or rows that are
+    /// not the best improving).
+    pub last_improvement: usize,
     /// The engine's own record (e.g. MDE's strategy usage).
     pub extra: X,
 }
@@ -213,8 +218,8 @@ pub fn check_shapes(problem: &dyn GenomeProblem, pop: &Population<'_>) -> Result
 /// writes the final genomes back, sets the weights by
 /// `settings.weight_update` (by default from the final fitness, eq. 21) and
 /// reports. `OptimReport::generations` is the
-/// maximum over the populations, `evaluations` and `skipped_generations`
-/// their sums (initial evaluations included). The engine's extras come back one per
+/// maximum over the populations, `evaluations`, `skipped_generations` and
+/// `improving_generations` their sums (initial evaluations included). The engine's extras come back one per
 /// population, in particle order.
 ///
 /// Per-particle populations run in parallel, each from its own stream
@@ -268,6 +273,7 @@ pub fn run_scoped<S: PopulationSearch>(
                         sp.fitness[b],
                         moved,
                         (res.generations, res.skipped, res.termination),
+                        res.last_improvement,
                         initial + res.evaluations,
                         res.extra,
                     ))
@@ -275,11 +281,12 @@ pub fn run_scoped<S: PopulationSearch>(
                 .collect::<Result<Vec<_>>>()?;
             let mut finals = Vec::with_capacity(n);
             let mut extras = Vec::with_capacity(n);
-            for (f, moved, (gens, skipped, stop), evals, extra) in outcomes {
+            for (f, moved, (gens, skipped, stop), last, evals, extra) in outcomes {
                 finals.push(f);
                 report.moved += usize::from(moved);
                 report.generations = report.generations.max(gens);
                 report.skipped_generations += skipped;
+                report.improving_generations += last;
                 report.count_termination(stop, 1);
                 report.evaluations += evals;
                 extras.push(extra);
@@ -306,6 +313,7 @@ pub fn run_scoped<S: PopulationSearch>(
             pop.genomes.copy_from_slice(&sp.genomes);
             report.generations = res.generations;
             report.skipped_generations = res.skipped;
+            report.improving_generations = res.last_improvement;
             report.count_termination(res.termination, 1);
             report.evaluations = initial + res.evaluations;
             (sp.fitness, vec![res.extra])

@@ -352,6 +352,24 @@ pub(crate) struct Ran {
     pub(crate) skipped: usize,
     /// Why the run stopped.
     pub(crate) termination: Termination,
+    /// The last generation (counted from 1) that lowered the best
+    /// objective; 0 when none did.
+    pub(crate) last_improvement: usize,
+}
+
+impl Ran {
+    /// The run as a [`crate::optim::SearchResult`] with the engine's
+    /// `extra`.
+    pub(crate) fn result<X>(self, extra: X) -> crate::optim::SearchResult<X> {
+        crate::optim::SearchResult {
+            generations: self.generations,
+            evaluations: self.evaluations,
+            skipped: self.skipped,
+            termination: self.termination,
+            last_improvement: self.last_improvement,
+            extra,
+        }
+    }
 }
 
 /// The generation loop of every engine (DE, PSO, GA): runs `generation`
@@ -379,6 +397,7 @@ pub(crate) fn run_generations(
         evaluations: 0,
         skipped: 0,
         termination: Termination::MaxGenerations,
+        last_improvement: 0,
     };
     let mut fixed = None;
     while limits.allow(ran.generations, ran.evaluations, cost) {
@@ -394,7 +413,11 @@ pub(crate) fn run_generations(
             }
         }
         ran.generations += 1;
-        if stop.end_generation(pop, trace.as_deref_mut()) {
+        let best = pop.fitness[pop.best()];
+        if best < stop.last {
+            ran.last_improvement = ran.generations;
+        }
+        if stop.end_generation(best, trace.as_deref_mut()) {
             ran.termination = Termination::EarlyStop;
             break;
         }
@@ -423,6 +446,8 @@ struct StopTracker {
     rule: Option<EarlyStop>,
     reference: f64,
     stale: usize,
+    /// The best objective after the last generation.
+    last: f64,
 }
 
 impl StopTracker {
@@ -431,13 +456,14 @@ impl StopTracker {
             rule,
             reference: best,
             stale: 0,
+            last: best,
         }
     }
-    /// Ends a generation of `pop`: pushes its best objective to `trace`
-    /// (when given) and records it; true when the run should stop.
+    /// Ends a generation whose best objective is `best`: pushes it to
+    /// `trace` (when given) and records it; true when the run should stop.
     #[inline]
-    fn end_generation(&mut self, pop: &SearchPopulation, trace: Option<&mut Vec<f64>>) -> bool {
-        let best = pop.fitness[pop.best()];
+    fn end_generation(&mut self, best: f64, trace: Option<&mut Vec<f64>>) -> bool {
+        self.last = best;
         if let Some(t) = trace {
             t.push(best);
         }

@@ -49,6 +49,9 @@ pub struct RunStats {
     pub skipped: usize,
     /// Why the run stopped.
     pub termination: crate::optim::Termination,
+    /// The last generation (counted from 1) that lowered the best
+    /// objective; 0 when none did.
+    pub last_improvement: usize,
 }
 
 /// Per-strategy facts the generation loop needs, read once.
@@ -474,6 +477,7 @@ impl<'a> Evolver<'a> {
             evaluations: ran.evaluations,
             skipped: ran.skipped,
             termination: ran.termination,
+            last_improvement: ran.last_improvement,
         }
     }
 }

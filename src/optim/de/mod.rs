@@ -217,6 +217,7 @@ impl PopulationSearch for DeSearch {
             evaluations: s.evaluations,
             skipped: s.skipped,
             termination: s.termination,
+            last_improvement: s.last_improvement,
             extra: ev.into_usage(),
         })
     }
