@@ -235,11 +235,7 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         } else {
             None
         },
-        last_improvement_mean: if with_opt {
-            last_improvement_mean(&r.optimizer)
-        } else {
-            None
-        },
+        last_improvement_mean: last_improvement_mean(&r.optimizer),
         strategy: r.strategy.clone(),
         selected_at: r.selected_at,
         wall_time_s: r.wall_time_s,
@@ -247,7 +243,7 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
 }
 
 /// `Σ improving_generations / Σ searches` over a run's optimiser reports
-/// (`None` when no search ran).
+/// (`None` when no search ran, e.g. without an optimiser).
 fn last_improvement_mean(reports: &[metapf::optim::OptimReport]) -> Option<f64> {
     let searches: usize = reports
         .iter()

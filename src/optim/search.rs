@@ -391,7 +391,8 @@ pub(crate) fn run_generations(
     mut trace: Option<&mut Vec<f64>>,
     mut generation: impl FnMut(&mut SearchPopulation) -> Spent,
 ) -> Ran {
-    let mut stop = StopTracker::new(limits.early_stop, pop.fitness[pop.best()]);
+    let mut previous = pop.fitness[pop.best()];
+    let mut stop = StopTracker::new(limits.early_stop, previous);
     let mut ran = Ran {
         generations: 0,
         evaluations: 0,
@@ -414,9 +415,10 @@ pub(crate) fn run_generations(
         }
         ran.generations += 1;
         let best = pop.fitness[pop.best()];
-        if best < stop.last {
+        if best < previous {
             ran.last_improvement = ran.generations;
         }
+        previous = best;
         if stop.end_generation(best, trace.as_deref_mut()) {
             ran.termination = Termination::EarlyStop;
             break;
@@ -446,8 +448,6 @@ struct StopTracker {
     rule: Option<EarlyStop>,
     reference: f64,
     stale: usize,
-    /// The best objective after the last generation.
-    last: f64,
 }
 
 impl StopTracker {
@@ -456,14 +456,12 @@ impl StopTracker {
             rule,
             reference: best,
             stale: 0,
-            last: best,
         }
     }
     /// Ends a generation whose best objective is `best`: pushes it to
     /// `trace` (when given) and records it; true when the run should stop.
     #[inline]
     fn end_generation(&mut self, best: f64, trace: Option<&mut Vec<f64>>) -> bool {
-        self.last = best;
         if let Some(t) = trace {
             t.push(best);
         }
