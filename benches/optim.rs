@@ -28,7 +28,7 @@ use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_mai
 use metapf::filter::FilterBuilder;
 use metapf::model::library::Ungm;
 use metapf::optim::de::strategy::*;
-use metapf::optim::de::{Evolver, StrategyEntry, StrategyPlan};
+use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
 use metapf::optim::{SearchPopulation, WeightOptimizer, presets};
 use metapf::rng::{purpose, stream};
 use std::hint::black_box;
@@ -63,21 +63,25 @@ fn de_generation_on<W: Measurement>(c: &mut Criterion<W>, name: &str) {
             f: metapf::optim::Param::f1(),
             cr: metapf::optim::Param::cr1(),
         }];
-        let mut ev = Evolver::new(&entries, NP, D, StrategyPlan::Fixed(0)).unwrap();
+        let eng = DeEngine::new(entries.to_vec(), NP, StrategyPlan::Fixed(0)).unwrap();
+
+        let mut ev = eng.state(NP, D).unwrap();
         group.bench_function(&name, |b| {
             b.iter_batched_ref(
                 || pop.clone(),
-                |p| black_box(ev.generation(p, &mut sphere, &mut rng)),
+                |p| black_box(eng.generation(&mut ev, p, &mut sphere, &mut rng)),
                 BatchSize::SmallInput,
             )
         });
     }
     let entries = presets::mde_fastslam2().strategies;
-    let mut ev = Evolver::new(&entries, NP, D, StrategyPlan::Uniform).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), NP, StrategyPlan::Uniform).unwrap();
+
+    let mut ev = eng.state(NP, D).unwrap();
     group.bench_function("mde-phase", |b| {
         b.iter_batched_ref(
             || pop.clone(),
-            |p| black_box(ev.generation(p, &mut sphere, &mut rng)),
+            |p| black_box(eng.generation(&mut ev, p, &mut sphere, &mut rng)),
             BatchSize::SmallInput,
         )
     });

@@ -21,7 +21,7 @@ mod cli;
 
 use clap::Parser;
 use metapf::optim::config::from_toml_str;
-use metapf::optim::prelude::*;
+use metapf::prelude::*;
 use metapf::rng::purpose;
 use rand::RngExt;
 use rand_distr::StandardNormal;

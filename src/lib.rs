@@ -38,6 +38,29 @@
 //! assert!(diags.iter().all(|d| d.ess > 0.0));
 //! # Ok::<(), metapf::Error>(())
 //! ```
+//!
+//! # Module map
+//!
+//! From the bottom of the house up; a module uses only those above it in
+//! this list (and `error`, `num`, `rng` everywhere).
+//!
+//! | module | what |
+//! |---|---|
+//! | [`rng`], [`num`], [`error`] | seeded random streams, angle and float helpers, the error type |
+//! | [`particles`], [`resample`] | the weighted particle set (log-sum-exp weights, ESS) and four resamplers |
+//! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), DE/MDE, PSO, GA, DE-MC, configs, the conformance kit |
+//! | [`model`] | state models ([`model::StateModel`]: three methods), proposals, a model library |
+//! | [`observe`] | what a filter step reports to its observers |
+//! | [`filter`] | the generic particle filter ([`filter::FilterBuilder`]) |
+//! | [`kalman`] | the exact Kalman filter (a reference for tests) |
+//! | [`slam`] | the SLAM models: simulator and maps, FastSLAM 1.0/2.0, EKF-SLAM, the smoother, association |
+//! | [`metrics`] | PE (eq. 22), RMSE, NEES, rigid alignment |
+//! | [`dataset`] | recorded data sets (Victoria Park) |
+//!
+//! `use metapf::prelude::*` brings the names most programs need; writing
+//! an optimiser needs only [`optim::prelude`]. The design of the whole
+//! (architecture, the paper's equations, its readings and the floors) is
+//! in the repository's `docs/design.md`.
 #![warn(missing_docs)]
 
 pub mod dataset;
@@ -57,6 +80,15 @@ pub mod simd;
 pub mod slam;
 
 pub use error::{Error, Result};
+
+/// The names most programs need, in one `use`: the filter and its model
+/// traits, the model library, and everything of [`optim::prelude`].
+pub mod prelude {
+    pub use crate::filter::{FilterBuilder, ParticleFilter};
+    pub use crate::model::library::{BearingsOnly, LinearGaussian, Ungm};
+    pub use crate::model::{Proposal, StateModel};
+    pub use crate::optim::prelude::*;
+}
 
 // The crates metapf's public interface is made of, re-exported so that a
 // user crate uses the very versions metapf was built with.

@@ -6,7 +6,8 @@ mod slam_common;
 
 use metapf::Result;
 use metapf::optim::de::strategy::Rand1;
-use metapf::optim::de::{DeConfig, Evolver, MdeConfig, StrategyEntry, StrategyPlan};
+use metapf::optim::de::{DeConfig, DeEngine, MdeConfig, StrategyEntry, StrategyPlan};
+use metapf::optim::engine::search;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::optim::{
     GenomeProblem, Limits, OptimReport, Population, SearchPopulation, StepContext, Termination,
@@ -163,21 +164,21 @@ fn the_engine_counts_skipped_generations_as_run() {
             SearchPopulation::uniform(&[-1.0; 2], &[1.0; 2], 8, &[false, true], &mut rng).unwrap();
         let mut bowl = |_: usize, x: &[f64]| x.iter().map(|v| (v - 0.3).powi(2)).sum::<f64>();
         pop.evaluate_all(&mut bowl);
-        let mut ev = Evolver::new(&entries, 8, 2, StrategyPlan::Fixed(0))
+        let de = DeEngine::new(entries.to_vec(), 8, StrategyPlan::Fixed(0))
             .unwrap()
             .with_exact_exit(exit);
         let mut trace = Vec::new();
-        let s = ev.run(&mut pop, &mut bowl, &mut rng, limits, Some(&mut trace));
-        (pop, ev.generations(), ev.into_usage(), trace, s)
+        let r = search(&de, &mut pop, &mut bowl, &mut rng, limits, Some(&mut trace)).unwrap();
+        (pop, r.extra, trace, r.stats)
     };
     let (a, b) = (go(true), go(false));
     assert_eq!(a.0, b.0);
-    assert_eq!((a.1, &a.2, &a.3), (b.1, &b.2, &b.3));
+    assert_eq!((&a.1, &a.2), (&b.1, &b.2));
     assert_eq!(
-        (a.4.generations, a.4.evaluations),
-        (b.4.generations, b.4.evaluations)
+        (a.3.generations, a.3.evaluations),
+        (b.3.generations, b.3.evaluations)
     );
     // the evaluation budget stops both at the same generation
-    assert_eq!(b.4.generations, 20_000 / 8);
-    assert!(a.4.skipped > 0 && b.4.skipped == 0);
+    assert_eq!(b.3.generations, 20_000 / 8);
+    assert!(a.3.skipped > 0 && b.3.skipped == 0);
 }

@@ -7,7 +7,7 @@ mod optim_common;
 use metapf::num::wrap_angle;
 use metapf::optim::de::strategy::*;
 use metapf::optim::de::{
-    Evolver, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
+    DeEngine, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
 };
 use metapf::optim::objective::Sphere;
 use metapf::optim::{
@@ -42,8 +42,10 @@ fn trials_of_one_generation(
         seen.push(g.to_vec());
         sphere(0, g)
     };
-    let mut ev = Evolver::new(entries, pop.np, pop.d, StrategyPlan::Fixed(0)).unwrap();
-    ev.generation(pop, &mut obj, &mut stream(seed, &[2]));
+    let eng = DeEngine::new(entries.to_vec(), pop.np, StrategyPlan::Fixed(0)).unwrap();
+
+    let mut ev = eng.state(pop.np, pop.d).unwrap();
+    eng.generation(&mut ev, pop, &mut obj, &mut stream(seed, &[2]));
     seen
 }
 
@@ -202,14 +204,16 @@ fn eq16_repairs_the_angle_gene_too_across_the_seam() {
     let mut f = |_: usize, g: &[f64]| (g[0] - 5.0).powi(2) + wrap_angle(g[1] - target).powi(2);
     pop.evaluate_all(&mut f);
     let entries = [StrategyEntry::new(Rand1 {}, 2.0, 1.0)];
-    let mut ev = Evolver::new(&entries, n, 2, StrategyPlan::Fixed(0)).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), n, StrategyPlan::Fixed(0)).unwrap();
+
+    let mut ev = eng.state(n, 2).unwrap();
     let mut all = Vec::new();
     let mut obj = |r: usize, g: &[f64]| {
         all.push([g[0], g[1]]);
         f(r, g)
     };
     for _ in 0..20 {
-        ev.generation(&mut pop, &mut obj, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut obj, &mut rng);
     }
     let c = 0.5 * (lo + hi);
     assert!(all.iter().all(|g| (-1.0..=1.0).contains(&g[0])));
@@ -243,13 +247,16 @@ fn eq17_selection_accepts_a_trial_no_worse_and_keeps_a_worse_one() {
         }];
         let mut pop = population(12, 4, -5.0, 5.0, 10 + k as u64);
         pop.evaluate_all(&mut |_: usize, g: &[f64]| f(g));
-        let mut ev = Evolver::new(&entries, 12, 4, StrategyPlan::Fixed(0)).unwrap();
+        let eng = DeEngine::new(entries.to_vec(), 12, StrategyPlan::Fixed(0)).unwrap();
+
+        let mut ev = eng.state(12, 4).unwrap();
         let mut rng = stream(11, &[k as u64]);
         let (mut accepted, mut kept) = (0, 0);
         for _ in 0..100 {
             let before = pop.clone();
             let mut seen: Vec<Vec<f64>> = Vec::new();
-            let (improved, _) = ev.generation(
+            let (improved, _) = eng.generation(
+                &mut ev,
                 &mut pop,
                 &mut |_: usize, g: &[f64]| {
                     seen.push(g.to_vec());
@@ -358,10 +365,12 @@ fn mde_selection_phase_uses_all_then_only_the_winner() {
         generations: 50,
         score: SelectionScore::Improvement,
     };
-    let mut ev = Evolver::new(&entries, np, 3, plan).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), np, plan).unwrap();
+
+    let mut ev = eng.state(np, 3).unwrap();
     let mut rng = stream(21, &[0]);
     for g in 0..120 {
-        ev.generation(&mut pop, &mut sphere, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
         let u = ev.usage();
         if g < 49 {
             assert!(u.winner.is_none());
@@ -401,10 +410,12 @@ fn selection_phase_zero_draws_uniformly_forever() {
         generations: 0,
         score: SelectionScore::Improvement,
     };
-    let mut ev = Evolver::new(&entries, 10, 3, plan).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), 10, plan).unwrap();
+
+    let mut ev = eng.state(10, 3).unwrap();
     let mut rng = stream(23, &[0]);
     for _ in 0..300 {
-        ev.generation(&mut pop, &mut sphere, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
     }
     let u = ev.usage();
     assert!(u.winner.is_none());
@@ -425,10 +436,12 @@ fn success_rate_score_is_wins_per_use() {
         generations: 30,
         score: SelectionScore::SuccessRate,
     };
-    let mut ev = Evolver::new(&entries, 10, 3, plan).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), 10, plan).unwrap();
+
+    let mut ev = eng.state(10, 3).unwrap();
     let mut rng = stream(25, &[0]);
     for _ in 0..30 {
-        ev.generation(&mut pop, &mut sphere, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
     }
     let u = ev.usage();
     let s = u.scores(SelectionScore::SuccessRate);
@@ -585,9 +598,10 @@ fn literal_ranking_costs_two_evaluations_per_mutant() {
 #[test]
 fn np_too_small_for_a_strategy_is_an_error_not_a_panic() {
     let entries = [StrategyEntry::new(Rand2 {}, 0.5, 0.9)];
-    let e = Evolver::new(&entries, 5, 3, StrategyPlan::Fixed(0)).unwrap_err();
+    let e = DeEngine::new(entries.to_vec(), 5, StrategyPlan::Fixed(0)).unwrap_err();
     assert!(e.to_string().contains("NP >= 6"), "{e}");
-    assert!(Evolver::new(&entries, 6, 3, StrategyPlan::Fixed(0)).is_ok());
+    let de = DeEngine::new(entries.to_vec(), 6, StrategyPlan::Fixed(0)).unwrap();
+    assert!(de.state(5, 3).is_err() && de.state(6, 3).is_ok());
     // particle-set scope with too few particles
     let mut de = presets::de_fastslam();
     de.scope = metapf::optim::Scope::ParticleSet;
@@ -651,9 +665,11 @@ fn run_plan(
     let mut pop = SearchPopulation::uniform(&lo, &hi, 12, &angles, &mut rng).unwrap();
     let mut obj = |_: usize, g: &[f64]| g.iter().map(|v| (v - 0.5).powi(2)).sum::<f64>();
     pop.evaluate_all(&mut obj);
-    let mut ev = Evolver::new(entries, 12, d, plan).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), 12, plan).unwrap();
+
+    let mut ev = eng.state(12, d).unwrap();
     for _ in 0..generations {
-        ev.generation(&mut pop, &mut obj, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut obj, &mut rng);
     }
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     (

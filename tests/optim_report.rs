@@ -86,8 +86,8 @@ fn an_evaluation_budget_is_a_termination_of_its_own() {
     let s = de
         .search_population(&mut pop, &mut sphere, &mut rng, limits, None)
         .unwrap();
-    assert_eq!((s.generations, s.evaluations), (3, 30));
-    assert_eq!(s.termination, Some(Termination::MaxEvaluations));
+    assert_eq!((s.stats.generations, s.stats.evaluations), (3, 30));
+    assert_eq!(s.stats.termination, Termination::MaxEvaluations);
 }
 
 #[test]
@@ -130,9 +130,9 @@ fn reports_count_terminations_in_order_and_round_trip() {
     assert_eq!(back, r);
 }
 
-/// `SearchResult::last_improvement` of `engine` on a 3-D sphere from
+/// `SearchStats::last_improvement` of `engine` on a 3-D sphere from
 /// `seed`, with the best-objective trace it pushed.
-fn last_improvement_and_trace<E: metapf::optim::PopulationSearch>(
+fn last_improvement_and_trace<E: metapf::optim::Engine>(
     engine: &E,
     half: f64,
     seed: u64,
@@ -156,10 +156,16 @@ fn last_improvement_and_trace<E: metapf::optim::PopulationSearch>(
         max_evaluations: None,
         early_stop: None,
     };
-    let r = engine
-        .search(&mut pop, &mut sphere, &mut rng, limits, Some(&mut trace))
-        .unwrap();
-    (r.last_improvement, start, trace)
+    let r = metapf::optim::engine::search(
+        engine,
+        &mut pop,
+        &mut sphere,
+        &mut rng,
+        limits,
+        Some(&mut trace),
+    )
+    .unwrap();
+    (r.stats.last_improvement, start, trace)
 }
 
 /// The last generation whose best is below the generation before it
@@ -178,7 +184,7 @@ fn last_decrease(start: f64, trace: &[f64]) -> usize {
 
 #[test]
 fn last_improvement_is_the_last_generation_that_lowered_the_best() {
-    use metapf::optim::ScopedOptimizer;
+    use metapf::optim::PopulationOptimizer;
     use metapf::optim::ga::GaConfig;
     let de = DeConfig {
         g_max: 200,

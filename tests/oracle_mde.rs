@@ -14,7 +14,7 @@ mod optim_common;
 
 use metapf::optim::de::strategy::{Best1, Best1Ldif, CurrentToBest1, DifferenceRanking, Rand1};
 use metapf::optim::de::{
-    Evolver, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
+    DeEngine, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
 };
 use metapf::optim::{Param, SearchPopulation, minimize};
 use optim_common::{Bowls, run_once};
@@ -161,12 +161,15 @@ fn ldif_choices(
     let mut pop =
         SearchPopulation::from_genomes(GENOMES.to_vec(), vec![-1e3], vec![1e3], &[false]).unwrap();
     pop.evaluate_all(&mut |r: usize, _: &[f64]| FITNESS[r]);
-    let mut ev = Evolver::new(&entries, 5, 1, StrategyPlan::Fixed(0)).unwrap();
+    let eng = DeEngine::new(entries.to_vec(), 5, StrategyPlan::Fixed(0)).unwrap();
+
+    let mut ev = eng.state(5, 1).unwrap();
     let mut rng = metapf::rng::stream(71, &[ranking as u64]);
     let mut out = Vec::new();
     for _ in 0..generations {
         let mut seen: Vec<f64> = Vec::new();
-        ev.generation(
+        eng.generation(
+            &mut ev,
             &mut pop,
             &mut |_: usize, g: &[f64]| {
                 seen.push(g[0]);

@@ -11,10 +11,6 @@ mod propose;
 
 pub use crate::observe::{History, Observer, StepReport};
 
-/// The old name of [`StepReport`].
-#[deprecated(since = "0.2.0", note = "renamed StepReport (shared with FastSLAM)")]
-pub type StepDiagnostics = StepReport;
-
 use crate::error::{Error, Result};
 use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
 use crate::observe::Observers;

@@ -14,12 +14,9 @@
 //! per generation, all counted).
 
 use crate::error::{Error, Result};
-use crate::optim::de::validate_run;
-use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
-use crate::optim::search::{
-    EarlyStop, Limits, PopulationObjective, SearchPopulation, Spent, clamp_gene, diff,
-    run_generations, sanitize,
-};
+use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
+use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
 use crate::optim::{
     GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
@@ -50,6 +47,31 @@ pub enum Crossover {
 impl Default for Crossover {
     fn default() -> Self {
         Crossover::Blx { alpha: 0.5 }
+    }
+}
+
+impl Crossover {
+    /// One child gene from parent genes `a` and `a + d` (`d` the second
+    /// parent relative to the first, wrapped for an angle): BLX-α draws
+    /// one uniform `u`, `a + (u·(1 + 2α) − α)·d`; SBX draws `u` for the
+    /// spread `β` (`(2u)^(1/(η+1))` for `u ≤ ½`, else
+    /// `(1/(2(1 − u)))^(1/(η+1))`) and a fair coin for the child,
+    /// `a + ½(1 ∓ β)·d` (the children `½[(1 ± β)a + (1 ∓ β)b]`).
+    #[inline]
+    pub fn gene(&self, a: f64, d: f64, rng: &mut Rng) -> f64 {
+        match *self {
+            Crossover::Blx { alpha } => a + (rng.random::<f64>() * (1.0 + 2.0 * alpha) - alpha) * d,
+            Crossover::Sbx { eta } => {
+                let u: f64 = rng.random();
+                let beta = if u <= 0.5 {
+                    (2.0 * u).powf(1.0 / (eta + 1.0))
+                } else {
+                    (1.0 / (2.0 * (1.0 - u))).powf(1.0 / (eta + 1.0))
+                };
+                let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                a + 0.5 * (1.0 - sign * beta) * d
+            }
+        }
     }
 }
 
@@ -102,7 +124,7 @@ impl Default for GaConfig {
     }
 }
 
-impl ScopedOptimizer for GaConfig {
+impl PopulationOptimizer for GaConfig {
     type Engine = Self;
     fn engine(&self) -> Cow<'_, Self> {
         Cow::Borrowed(self)
@@ -124,97 +146,106 @@ fn tournament(fit: &[f64], size: usize, rng: &mut Rng) -> usize {
     w
 }
 
-impl PopulationSearch for GaConfig {
+/// A GA population's buffers: the next generation and its objectives,
+/// the rank order and the elite flags.
+#[derive(Debug, Clone)]
+pub struct Breeding {
+    next: Vec<f64>,
+    fnext: Vec<f64>,
+    order: Vec<usize>,
+    elite: Vec<bool>,
+}
+
+impl Engine for GaConfig {
+    type State = Breeding;
     type Extra = ();
     fn population_size(&self) -> usize {
         self.np
     }
+    /// `NP >= 2` (the error names `field`) and `elitism < NP` (the error
+    /// names `elitism`).
     fn check_np(&self, np: usize, field: &str) -> Result<()> {
-        if np < 2 || self.elitism >= np {
+        if np < 2 {
             return Err(Error::config(
                 field,
+                format!("a population needs at least 2 rows, got {np}"),
+            ));
+        }
+        if self.elitism >= np {
+            return Err(Error::config(
+                "elitism",
                 format!(
-                    "needs at least 2 rows and more rows than elitism = {}, got {np}",
+                    "must be smaller than NP = {np} (set by `{field}`), got {}",
                     self.elitism
                 ),
             ));
         }
         Ok(())
     }
-    fn search<O: PopulationObjective + ?Sized>(
+    fn start(&self, pop: &SearchPopulation) -> Result<Breeding> {
+        self.check_np(pop.np, "np")?;
+        Ok(Breeding {
+            next: pop.genomes.clone(),
+            fnext: vec![0.0; pop.np],
+            order: (0..pop.np).collect(),
+            elite: vec![false; pop.np],
+        })
+    }
+    fn step<O: PopulationObjective + ?Sized>(
         &self,
+        b: &mut Breeding,
         pop: &mut SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchResult<()>> {
-        self.check_np(pop.np, "np")?;
+    ) -> Generation {
         let (np, d) = (pop.np, pop.d);
         let pm = self.mutation_rate.unwrap_or(1.0 / d as f64);
-        let mut next = pop.genomes.clone();
-        let mut fnext = vec![0.0; np];
-        let mut order: Vec<usize> = (0..np).collect();
-        let mut elite = vec![false; np];
-        let ran = run_generations(pop, limits, np, trace, |pop| {
-            for (k, o) in order.iter_mut().enumerate() {
-                *o = k;
+        let Breeding {
+            next,
+            fnext,
+            order,
+            elite,
+        } = b;
+        for (k, o) in order.iter_mut().enumerate() {
+            *o = k;
+        }
+        let fit = &pop.fitness;
+        order.sort_unstable_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
+        elite.iter_mut().for_each(|e| *e = false);
+        for &k in &order[..self.elitism] {
+            elite[k] = true;
+        }
+        for i in 0..np {
+            let child = &mut next[i * d..(i + 1) * d];
+            if elite[i] {
+                child.copy_from_slice(pop.row(i));
+                continue;
             }
-            let fit = &pop.fitness;
-            order.sort_unstable_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
-            elite.iter_mut().for_each(|e| *e = false);
-            for &k in &order[..self.elitism] {
-                elite[k] = true;
-            }
-            for i in 0..np {
-                let child = &mut next[i * d..(i + 1) * d];
-                if elite[i] {
-                    child.copy_from_slice(pop.row(i));
-                    continue;
+            let p1 = tournament(fit, self.tournament, rng);
+            let p2 = tournament(fit, self.tournament, rng);
+            let (a, b) = (pop.row(p1), pop.row(p2));
+            let cross = rng.random::<f64>() < self.crossover_rate;
+            let (lo, hi) = pop.bounds(i);
+            for j in 0..d {
+                let ang = pop.angles[j];
+                let dj = diff(b[j], a[j], ang); // b relative to a
+                let mut g = a[j];
+                if cross {
+                    g = self.crossover.gene(a[j], dj, rng);
                 }
-                let p1 = tournament(fit, self.tournament, rng);
-                let p2 = tournament(fit, self.tournament, rng);
-                let (a, b) = (pop.row(p1), pop.row(p2));
-                let cross = rng.random::<f64>() < self.crossover_rate;
-                let (lo, hi) = pop.bounds(i);
-                for j in 0..d {
-                    let ang = pop.angles[j];
-                    let dj = diff(b[j], a[j], ang); // b relative to a
-                    let mut g = a[j];
-                    if cross {
-                        g = match self.crossover {
-                            Crossover::Blx { alpha } => {
-                                a[j] + (rng.random::<f64>() * (1.0 + 2.0 * alpha) - alpha) * dj
-                            }
-                            Crossover::Sbx { eta } => {
-                                let u: f64 = rng.random();
-                                let beta = if u <= 0.5 {
-                                    (2.0 * u).powf(1.0 / (eta + 1.0))
-                                } else {
-                                    (1.0 / (2.0 * (1.0 - u))).powf(1.0 / (eta + 1.0))
-                                };
-                                let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
-                                // children 0.5[(1±β)a + (1∓β)b] = a + 0.5(1∓β)·d
-                                a[j] + 0.5 * (1.0 - sign * beta) * dj
-                            }
-                        };
-                    }
-                    if rng.random::<f64>() < pm {
-                        g += self.mutation_sd
-                            * (hi[j] - lo[j])
-                            * rng.sample::<f64, _>(StandardNormal);
-                    }
-                    child[j] = clamp_gene(g, lo[j], hi[j], ang).0;
+                if rng.random::<f64>() < pm {
+                    g += self.mutation_sd * (hi[j] - lo[j]) * rng.sample::<f64, _>(StandardNormal);
                 }
+                child[j] = clamp_gene(g, lo[j], hi[j], ang).0;
             }
-            obj.evaluate_rows(&next, d, &mut fnext);
-            sanitize(&mut fnext);
-            std::mem::swap(&mut pop.genomes, &mut next);
-            std::mem::swap(&mut pop.fitness, &mut fnext);
-            Spent::evaluations(np)
-        });
-        Ok(ran.result(()))
+        }
+        obj.evaluate_rows(next, d, fnext);
+        sanitize(fnext);
+        std::mem::swap(&mut pop.genomes, next);
+        std::mem::swap(&mut pop.fitness, fnext);
+        Generation::spent(np)
     }
+    fn finish(&self, _: Breeding, _: &SearchStats) {}
 }
 
 #[typetag::serde(name = "ga")]
@@ -223,7 +254,7 @@ impl WeightOptimizer for GaConfig {
         "GA".into()
     }
     fn validate(&self) -> Result<()> {
-        validate_run(self.np, self.g_max, &self.early_stop)?;
+        self.settings().validate()?;
         if self.tournament == 0 {
             return Err(Error::config(
                 "tournament",
@@ -265,16 +296,7 @@ impl WeightOptimizer for GaConfig {
             }
             _ => {}
         }
-        if self.elitism >= self.np {
-            return Err(Error::config(
-                "elitism",
-                format!(
-                    "must be smaller than NP = {}, got {}",
-                    self.np, self.elitism
-                ),
-            ));
-        }
-        Ok(())
+        self.check_np(self.np, "np")
     }
     fn optimize(
         &mut self,

@@ -21,14 +21,24 @@
 //! [`presets`] builds the paper's configurations; [`minimize`] runs the same
 //! engines on a plain function ([`objective`]).
 //!
-//! To write your own optimiser (in your own crate), see [`evolve`]; to
-//! check it, [`testing`]; `use metapf::optim::prelude::*` brings what
-//! both need.
+//! To write your own optimiser (in your own crate), see [`walker`] (both
+//! ways: an [`engine::Engine`] or a single-solution [`Walker`]); to check
+//! it, [`testing`]; `use metapf::optim::prelude::*` brings what both need.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`engine`] | the [`engine::Engine`] trait, the generation loop, limits, statistics |
+//! | [`scope`] | how an engine meets the particle set ([`Scope`], [`PopulationOptimizer`]) |
+//! | [`walker`] | writing an optimiser; single-solution moves ([`per_particle`]) |
+//! | [`de`], [`pso`], [`ga`], [`demc`] | the built-in algorithms |
+//! | [`config`], [`presets`] | config files; the paper's configurations |
+//! | [`objective`] | plain-function minimisation and test functions |
+//! | [`testing`] | the conformance kit |
 
 pub mod config;
 pub mod de;
 pub mod demc;
-pub mod evolve;
+pub mod engine;
 pub mod ga;
 pub mod objective;
 mod param;
@@ -38,31 +48,32 @@ mod report;
 pub mod scope;
 mod search;
 pub mod testing;
+pub mod walker;
 
-pub use evolve::{Evolve, Walker, per_particle};
+pub use engine::{EarlyStop, Engine, Generation, Limits, SearchResult, SearchStats};
 pub use objective::{Minimizer, Minimum, SearchSummary, minimize};
 pub use param::Param;
 pub use report::{OptimReport, Termination};
-pub use scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
+pub use scope::{PopulationOptimizer, RunSettings, Scope};
 pub use search::{
-    EarlyStop, Limits, PopulationObjective, SearchPopulation, diff, repair_eq16, repair_gene,
-    store_gene, unwrap_to_box,
+    PopulationObjective, SearchPopulation, below, clamp_gene, diff, repair_eq16, repair_gene,
+    repair_keeps, sanitize, store_gene, unwrap_to_box,
 };
+pub use walker::{Walker, per_particle};
 
 /// What writing an optimiser or a mutation strategy needs, in one `use`:
-/// `use metapf::optim::prelude::*;` (see [`evolve`]).
+/// `use metapf::optim::prelude::*;` (see [`walker`]). It re-exports
+/// nothing from the filter or model layers.
 pub mod prelude {
     pub use super::de::strategy::{MutationContext, MutationStrategy};
     pub use super::de::{DeConfig, MdeConfig, StrategyEntry};
     pub use super::objective::{Objective, Sphere};
     pub use super::{
-        EarlyStop, Evolve, GenomeProblem, Limits, Minimizer, OptimReport, Param, Population,
-        PopulationObjective, PopulationSearch, RunSettings, Scope, ScopedOptimizer,
-        SearchPopulation, SearchResult, StepContext, Termination, Walker, WeightOptimizer,
-        WeightUpdate, diff, minimize, per_particle, repair_eq16, repair_gene,
+        EarlyStop, Engine, Generation, GenomeProblem, Limits, Minimizer, OptimReport, Param,
+        Population, PopulationObjective, PopulationOptimizer, RunSettings, Scope, SearchPopulation,
+        SearchResult, SearchStats, StepContext, Termination, Walker, WeightOptimizer, WeightUpdate,
+        clamp_gene, diff, minimize, per_particle, repair_eq16, repair_gene,
     };
-    pub use crate::filter::FilterBuilder;
-    pub use crate::model::library::Ungm;
     pub use crate::rng::{Rng, stream};
     pub use crate::{Error, Result};
     pub use serde::{Deserialize, Serialize};

@@ -2,13 +2,14 @@
 //! type (`f64`, `f32`), the classic test functions, and [`minimize`].
 //!
 //! [`minimize`] runs exactly the engine code of the filter stage (the same
-//! [`crate::optim::de::Evolver`], PSO and GA loops) on one population.
+//! [`crate::optim::engine::search`] loop of DE, PSO and GA) on one population.
 //! The engines compute in `f64`; the genome is converted to `F` at the
 //! objective boundary and the value back to `f64` (for `f32` that means
 //! the objective sees `f32`-rounded points, which is what an `f32` user
 //! asked for).
 
-use super::search::{Limits, PopulationObjective, SearchPopulation};
+use super::engine::{Limits, SearchStats};
+use super::search::{PopulationObjective, SearchPopulation};
 use crate::error::{Error, Result};
 use crate::rng::{Rng, purpose, stream};
 use num_traits::Float;
@@ -92,20 +93,12 @@ impl<F: Float> Objective<F> for Ackley {
     }
 }
 
-/// What one engine run on a population reports.
+/// What one engine run on a population reports: the search's
+/// [`SearchStats`] and, for DE and MDE, the strategy in use at the end.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SearchSummary {
-    /// Generations run, those skipped by the exact exit included.
-    pub generations: usize,
-    /// Evaluations spent by the generations (the initial evaluation not
-    /// included; a skipped generation counts the evaluations it would have
-    /// spent).
-    pub evaluations: usize,
-    /// Of `generations`, those not computed because the population had
-    /// reached a fixed point (DE's exact exit, [`crate::optim::de::RunStats`]).
-    pub skipped: usize,
-    /// Why the search stopped (`None`: an engine that does not say).
-    pub termination: Option<crate::optim::Termination>,
+    /// The search's statistics.
+    pub stats: SearchStats,
     /// The strategy in use at the end (DE: the strategy; MDE: the winner).
     pub strategy: Option<String>,
     /// When an MDE winner was chosen (generation count).
@@ -215,8 +208,8 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
     Ok(Minimum {
         x: pop.row(b).iter().map(|&v| c(v)).collect(),
         value: c(pop.fitness[b]),
-        evaluations: initial + s.evaluations,
-        generations: s.generations,
+        evaluations: initial + s.stats.evaluations,
+        generations: s.stats.generations,
         trace,
         strategy: s.strategy,
         selected_at: s.selected_at,

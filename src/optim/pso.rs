@@ -15,12 +15,9 @@
 //! particle-set scope gives particle `i` its `p_i`.
 
 use crate::error::{Error, Result};
-use crate::optim::de::validate_run;
-use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
-use crate::optim::search::{
-    EarlyStop, Limits, PopulationObjective, SearchPopulation, Spent, clamp_gene, diff,
-    run_generations, sanitize,
-};
+use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
+use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
 use crate::optim::{
     GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
@@ -72,7 +69,7 @@ impl Default for PsoConfig {
     }
 }
 
-impl ScopedOptimizer for PsoConfig {
+impl PopulationOptimizer for PsoConfig {
     type Engine = Self;
     fn engine(&self) -> Cow<'_, Self> {
         Cow::Borrowed(self)
@@ -93,7 +90,17 @@ fn nonneg(field: &str, v: f64) -> Result<()> {
     }
 }
 
-impl PopulationSearch for PsoConfig {
+/// A swarm's state: positions `x`, velocities `v` and the positions'
+/// objectives (the population itself holds the personal bests `p_i`).
+#[derive(Debug, Clone)]
+pub struct Swarm {
+    x: Vec<f64>,
+    v: Vec<f64>,
+    fx: Vec<f64>,
+}
+
+impl Engine for PsoConfig {
+    type State = Swarm;
     type Extra = ();
     fn population_size(&self) -> usize {
         self.np
@@ -108,51 +115,53 @@ impl PopulationSearch for PsoConfig {
             Ok(())
         }
     }
-    fn search<O: PopulationObjective + ?Sized>(
+    fn start(&self, pop: &SearchPopulation) -> Result<Swarm> {
+        Ok(Swarm {
+            x: pop.genomes.clone(),
+            v: vec![0.0; pop.np * pop.d],
+            fx: vec![0.0; pop.np],
+        })
+    }
+    fn step<O: PopulationObjective + ?Sized>(
         &self,
+        swarm: &mut Swarm,
         pop: &mut SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchResult<()>> {
+    ) -> Generation {
         let (np, d) = (pop.np, pop.d);
+        let Swarm { x, v, fx } = swarm;
         // pop.genomes / pop.fitness hold the personal bests p_i
-        let mut x = pop.genomes.clone();
-        let mut v = vec![0.0; np * d];
-        let mut fx = vec![0.0; np];
-        let ran = run_generations(pop, limits, np, trace, |pop| {
-            let g = pop.best();
-            for i in 0..np {
-                let (lo, hi) = pop.bounds(i);
-                for j in 0..d {
-                    let k = i * d + j;
-                    let a = pop.angles[j];
-                    let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
-                    let vmax = self.velocity_clamp * (hi[j] - lo[j]);
-                    let vel = self.inertia * v[k]
-                        + self.cognitive * r1 * diff(pop.genomes[k], x[k], a)
-                        + self.social * r2 * diff(pop.genomes[g * d + j], x[k], a);
-                    v[k] = vel.clamp(-vmax, vmax);
-                    let (nx, out) = clamp_gene(x[k] + v[k], lo[j], hi[j], a);
-                    if out {
-                        v[k] = 0.0;
-                    }
-                    x[k] = nx;
+        let g = pop.best();
+        for i in 0..np {
+            let (lo, hi) = pop.bounds(i);
+            for j in 0..d {
+                let k = i * d + j;
+                let a = pop.angles[j];
+                let (r1, r2) = (rng.random::<f64>(), rng.random::<f64>());
+                let vmax = self.velocity_clamp * (hi[j] - lo[j]);
+                let vel = self.inertia * v[k]
+                    + self.cognitive * r1 * diff(pop.genomes[k], x[k], a)
+                    + self.social * r2 * diff(pop.genomes[g * d + j], x[k], a);
+                v[k] = vel.clamp(-vmax, vmax);
+                let (nx, out) = clamp_gene(x[k] + v[k], lo[j], hi[j], a);
+                if out {
+                    v[k] = 0.0;
                 }
+                x[k] = nx;
             }
-            obj.evaluate_rows(&x, d, &mut fx);
-            sanitize(&mut fx);
-            for i in 0..np {
-                if fx[i] <= pop.fitness[i] {
-                    pop.fitness[i] = fx[i];
-                    pop.genomes[i * d..(i + 1) * d].copy_from_slice(&x[i * d..(i + 1) * d]);
-                }
+        }
+        obj.evaluate_rows(x, d, fx);
+        sanitize(fx);
+        for i in 0..np {
+            if fx[i] <= pop.fitness[i] {
+                pop.fitness[i] = fx[i];
+                pop.genomes[i * d..(i + 1) * d].copy_from_slice(&x[i * d..(i + 1) * d]);
             }
-            Spent::evaluations(np)
-        });
-        Ok(ran.result(()))
+        }
+        Generation::spent(np)
     }
+    fn finish(&self, _: Swarm, _: &SearchStats) {}
 }
 
 #[typetag::serde(name = "pso")]
@@ -161,7 +170,8 @@ impl WeightOptimizer for PsoConfig {
         "PSO".into()
     }
     fn validate(&self) -> Result<()> {
-        validate_run(self.np, self.g_max, &self.early_stop)?;
+        self.settings().validate()?;
+        self.check_np(self.np, "np")?;
         nonneg("inertia", self.inertia)?;
         nonneg("cognitive", self.cognitive)?;
         nonneg("social", self.social)?;

@@ -1,6 +1,7 @@
 //! What one optimisation reports: [`OptimReport`], with why its searches
 //! stopped ([`Termination`]) and the optimiser's own key–values.
 
+use super::engine::SearchStats;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
@@ -51,11 +52,11 @@ pub struct OptimReport {
     /// Generations counted in the runs but not computed, summed over the
     /// populations: a population that reached a bitwise fixed point skips
     /// the rest of its generations, with the same result (DE's exact exit,
-    /// see [`crate::optim::de::RunStats`]).
+    /// see [`crate::optim::engine::search`]).
     #[serde(default)]
     pub skipped_generations: usize,
     /// Summed over the populations, the last generation that lowered a
-    /// population's best objective ([`crate::optim::SearchResult::last_improvement`]);
+    /// population's best objective ([`crate::optim::engine::SearchStats::last_improvement`]);
     /// divided by the number of searches (the counts in `termination`),
     /// how far into `G_max` the searches still improved.
     #[serde(default)]
@@ -91,6 +92,18 @@ impl OptimReport {
             Some(slot) => slot.1 = value,
             None => self.values.push((key, value)),
         }
+    }
+
+    /// Adds one search to the report: its generations (the maximum over
+    /// searches), its evaluations plus `initial` (the evaluation of its
+    /// initial population), skipped and improving generations (sums) and
+    /// its termination.
+    pub fn add_search(&mut self, initial: usize, stats: &SearchStats) {
+        self.generations = self.generations.max(stats.generations);
+        self.evaluations += initial + stats.evaluations;
+        self.skipped_generations += stats.skipped;
+        self.improving_generations += stats.last_improvement;
+        self.count_termination(stats.termination, 1);
     }
 
     /// Counts `searches` more searches that stopped for `reason`.

@@ -1,22 +1,21 @@
-//! Population scope: how a population-based engine (DE, MDE, PSO, GA, or
-//! one of yours) meets the particle set, and the one driver all of them
-//! share, both as a filter stage ([`ScopedOptimizer::run_step`]) and as a
+//! Population scope: how an [`Engine`] (DE, MDE, PSO, GA, or one of
+//! yours) meets the particle set, and the one driver all of them share,
+//! both as a filter stage ([`PopulationOptimizer::run_step`]) and as a
 //! plain [`Minimizer`].
 //!
-//! An engine is a [`PopulationSearch`] (or, simpler, a
-//! [`super::evolve::Evolve`]: one generation); an optimiser configuration
-//! that names its engine and its [`RunSettings`] is a [`ScopedOptimizer`]
-//! and gets both scopes, the bounds, the early stop, the evaluation
-//! count, the random streams, the weight update and [`super::minimize`].
-//! See [`super::evolve`] for a worked example.
+//! An optimiser configuration that names its engine and its
+//! [`RunSettings`] is a [`PopulationOptimizer`] and gets both scopes, the
+//! bounds, the early stop, the evaluation count, the random streams, the
+//! weight update and [`super::minimize`]. See [`super::walker`] for a
+//! worked example.
 
+use super::engine::{self, EarlyStop, Engine, Limits};
 use super::search::{
-    EarlyStop, Limits, OneParticleObjective, ParticleSetObjective, PopulationObjective,
-    SearchPopulation,
+    OneParticleObjective, ParticleSetObjective, PopulationObjective, SearchPopulation,
 };
 use super::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, Termination,
-    WeightOptimizer, WeightUpdate,
+    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
+    WeightUpdate,
 };
 use crate::error::{Error, Result};
 use crate::par::prelude::*;
@@ -43,53 +42,6 @@ pub enum Scope {
     /// `stream(seed, [OPTIMISE, step])`; each generation's trials are
     /// evaluated in parallel.
     ParticleSet,
-}
-
-/// What a population search returns: its statistics and anything else the
-/// engine reports per population.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SearchResult<X> {
-    /// Generations run.
-    pub generations: usize,
-    /// Objective evaluations spent by the generations (the initial
-    /// evaluation of the population not included).
-    pub evaluations: usize,
-    /// Of `generations`, those counted but not computed (an engine's exact
-    /// exit when no further generation can change the population; 0 if
-    /// the engine has none).
-    pub skipped: usize,
-    /// Why the search stopped.
-    pub termination: Termination,
-    /// The last generation (counted from 1) that lowered the population's
-    /// best objective; 0 when none did. After it the best objective value
-    /// stayed as it was (genomes may still change: ties, or rows that are
-    /// not the best improving).
-    pub last_improvement: usize,
-    /// The engine's own record (e.g. MDE's strategy usage).
-    pub extra: X,
-}
-
-/// A population-based engine that the scope driver can run: it searches
-/// one [`SearchPopulation`] (already evaluated) until the [`Limits`].
-/// Most engines implement [`super::evolve::Evolve`] instead, which gives
-/// this trait from one generation.
-pub trait PopulationSearch: Sync {
-    /// Anything else the engine reports per population.
-    type Extra: Send;
-    /// `NP` for a per-particle population.
-    fn population_size(&self) -> usize;
-    /// Checks that a population of `np` rows can be searched (e.g. DE's
-    /// `NP >= k + 1`); `field` names what set `np`.
-    fn check_np(&self, np: usize, field: &str) -> Result<()>;
-    /// Runs on `pop` (already evaluated) until `limits`.
-    fn search<O: PopulationObjective + ?Sized>(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchResult<Self::Extra>>;
 }
 
 /// The settings every population optimiser has: where its populations
@@ -123,19 +75,35 @@ impl RunSettings {
             weight_update,
         }
     }
+
+    /// Checks the limits every population optimiser has: `g_max >= 1`
+    /// and the early stop; errors name `g_max` and `early_stop.*`. `NP` is
+    /// the engine's to check ([`Engine::check_np`]).
+    pub fn validate(&self) -> Result<()> {
+        if self.limits.g_max == 0 {
+            return Err(Error::config(
+                "g_max",
+                "must be at least 1 generation, got 0",
+            ));
+        }
+        if let Some(e) = &self.limits.early_stop {
+            e.validate("early_stop")?;
+        }
+        Ok(())
+    }
 }
 
-/// An optimiser configuration run by a [`PopulationSearch`] engine: DE,
-/// MDE, PSO, GA, or yours. Its filter step is [`ScopedOptimizer::run_step`]
+/// An optimiser configuration run by an [`Engine`]: DE, MDE, PSO, GA, or
+/// yours. Its filter step is [`PopulationOptimizer::run_step`]
 /// (call it from [`WeightOptimizer::optimize`]) and its [`Minimizer`]
 /// implementation comes from here (return `Some(self)` from
 /// [`WeightOptimizer::as_minimizer`]).
-pub trait ScopedOptimizer: WeightOptimizer {
+pub trait PopulationOptimizer: WeightOptimizer {
     /// The engine (the configuration itself for PSO and GA).
-    type Engine: PopulationSearch + Clone;
+    type Engine: Engine + Clone;
     /// The engine for one plain minimisation.
     fn engine(&self) -> Cow<'_, Self::Engine>;
-    /// The engine for a filter step: [`ScopedOptimizer::engine`] unless the
+    /// The engine for a filter step: [`PopulationOptimizer::engine`] unless the
     /// optimiser carries state across steps (MDE's `filter-steps` phase).
     fn step_engine(&self) -> Cow<'_, Self::Engine> {
         self.engine()
@@ -146,7 +114,7 @@ pub trait ScopedOptimizer: WeightOptimizer {
     /// selected, for a [`SearchSummary`]; none by default.
     fn strategy_report(
         &self,
-        _extra: &<Self::Engine as PopulationSearch>::Extra,
+        _extra: &<Self::Engine as Engine>::Extra,
     ) -> (Option<String>, Option<usize>) {
         (None, None)
     }
@@ -157,12 +125,12 @@ pub trait ScopedOptimizer: WeightOptimizer {
         problem: &dyn GenomeProblem,
         pop: Population<'_>,
         ctx: StepContext,
-    ) -> Result<(OptimReport, Vec<<Self::Engine as PopulationSearch>::Extra>)> {
+    ) -> Result<(OptimReport, Vec<<Self::Engine as Engine>::Extra>)> {
         run_scoped(&*self.step_engine(), self.settings(), problem, pop, ctx)
     }
 }
 
-impl<T: ScopedOptimizer> Minimizer for T {
+impl<T: PopulationOptimizer> Minimizer for T {
     fn population_size(&self) -> usize {
         self.engine().population_size()
     }
@@ -180,13 +148,10 @@ impl<T: ScopedOptimizer> Minimizer for T {
         limits: Limits,
         trace: Option<&mut Vec<f64>>,
     ) -> Result<SearchSummary> {
-        let r = self.engine().search(pop, obj, rng, limits, trace)?;
+        let r = engine::search(&*self.engine(), pop, obj, rng, limits, trace)?;
         let (strategy, selected_at) = self.strategy_report(&r.extra);
         Ok(SearchSummary {
-            generations: r.generations,
-            evaluations: r.evaluations,
-            skipped: r.skipped,
-            termination: Some(r.termination),
+            stats: r.stats,
             strategy,
             selected_at,
         })
@@ -226,7 +191,7 @@ pub fn check_shapes(problem: &dyn GenomeProblem, pop: &Population<'_>) -> Result
 /// `stream(seed, [OPTIMISE, step, i])`; the particle-set population draws
 /// from `stream(seed, [OPTIMISE, step])`: the result is the same for any
 /// number of threads.
-pub fn run_scoped<S: PopulationSearch>(
+pub fn run_scoped<S: Engine>(
     engine: &S,
     settings: RunSettings,
     problem: &dyn GenomeProblem,
@@ -265,30 +230,19 @@ pub fn run_scoped<S: PopulationSearch>(
                         particle: i,
                     };
                     let initial = sp.evaluate_all(&mut obj);
-                    let res = engine.search(&mut sp, &mut obj, &mut rng, limits, None)?;
+                    let res = engine::search(engine, &mut sp, &mut obj, &mut rng, limits, None)?;
                     let b = sp.best();
                     let moved = !same(sp.row(b), g);
                     g.copy_from_slice(sp.row(b));
-                    Ok((
-                        sp.fitness[b],
-                        moved,
-                        (res.generations, res.skipped, res.termination),
-                        res.last_improvement,
-                        initial + res.evaluations,
-                        res.extra,
-                    ))
+                    Ok((sp.fitness[b], moved, initial, res.stats, res.extra))
                 })
                 .collect::<Result<Vec<_>>>()?;
             let mut finals = Vec::with_capacity(n);
             let mut extras = Vec::with_capacity(n);
-            for (f, moved, (gens, skipped, stop), last, evals, extra) in outcomes {
+            for (f, moved, initial, stats, extra) in outcomes {
                 finals.push(f);
                 report.moved += usize::from(moved);
-                report.generations = report.generations.max(gens);
-                report.skipped_generations += skipped;
-                report.improving_generations += last;
-                report.count_termination(stop, 1);
-                report.evaluations += evals;
+                report.add_search(initial, &stats);
                 extras.push(extra);
             }
             (finals, extras)
@@ -303,7 +257,7 @@ pub fn run_scoped<S: PopulationSearch>(
             let mut obj = ParticleSetObjective { problem };
             let initial = sp.evaluate_all(&mut obj);
             let mut rng = stream(ctx.seed, &[purpose::OPTIMISE, ctx.step]);
-            let res = engine.search(&mut sp, &mut obj, &mut rng, limits, None)?;
+            let res = engine::search(engine, &mut sp, &mut obj, &mut rng, limits, None)?;
             report.moved = pop
                 .genomes
                 .chunks(d)
@@ -311,11 +265,7 @@ pub fn run_scoped<S: PopulationSearch>(
                 .filter(|(a, b)| !same(a, b))
                 .count();
             pop.genomes.copy_from_slice(&sp.genomes);
-            report.generations = res.generations;
-            report.skipped_generations = res.skipped;
-            report.improving_generations = res.last_improvement;
-            report.count_termination(res.termination, 1);
-            report.evaluations = initial + res.evaluations;
+            report.add_search(initial, &res.stats);
             (sp.fitness, vec![res.extra])
         }
     };

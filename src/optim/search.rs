@@ -1,17 +1,15 @@
 //! What every population-based engine (DE, PSO, GA) works on: a
 //! [`SearchPopulation`] of `NP` genomes with their objective values and
-//! search box, a [`PopulationObjective`] that evaluates them, the
-//! termination rule ([`Limits`], [`EarlyStop`]) and the bound handling
-//! shared by the engines (eq. 16 repair of every gene: an angle gene is
-//! repaired relative to its box centre and wrapped when stored).
+//! search box, a [`PopulationObjective`] that evaluates them, and the
+//! bound handling shared by the engines (eq. 16 repair of every gene: an
+//! angle gene is repaired relative to its box centre and wrapped when
+//! stored; [`clamp_gene`] for the engines that clamp).
 
-use super::Termination;
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::par::prelude::*;
 use crate::rng::Rng;
 use rand::RngExt;
-use serde::{Deserialize, Serialize};
 
 /// `NP` genomes of length `D`, row-major, with their objective values and
 /// their search box.
@@ -142,7 +140,7 @@ impl SearchPopulation {
 
     /// The box shared by every row, if the box is not given per row.
     #[inline]
-    pub(crate) fn shared_bounds(&self) -> Option<(&[f64], &[f64])> {
+    pub fn shared_bounds(&self) -> Option<(&[f64], &[f64])> {
         (!self.per_row_bounds).then(|| self.bounds(0))
     }
 
@@ -179,12 +177,12 @@ impl SearchPopulation {
     }
 }
 
-/// A uniform index in `0..n` from one 64-bit draw: Lemire's
+/// A uniform index in `0..n` from one 64-bit draw (DE's index draws): Lemire's
 /// multiply-shift without its rejection step, so the bias is at most
 /// `n / 2^64` (immaterial for population indices), and the draw costs one
 /// generator step.
 #[inline(always)]
-pub(crate) fn below(rng: &mut Rng, n: usize) -> usize {
+pub fn below(rng: &mut Rng, n: usize) -> usize {
     use rand::Rng as _;
     ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
 }
@@ -203,7 +201,7 @@ pub(crate) fn argmin(v: &[f64]) -> usize {
 
 /// NaN objective values become `+inf` so that comparisons stay total.
 #[inline]
-pub(crate) fn sanitize(f: &mut [f64]) {
+pub fn sanitize(f: &mut [f64]) {
     for v in f {
         if v.is_nan() {
             *v = f64::INFINITY;
@@ -275,214 +273,6 @@ impl PopulationObjective for OneParticleObjective<'_> {
     }
 }
 
-/// Early stop: the run ends when the best objective has not improved by
-/// more than `tolerance` for `patience` consecutive generations.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EarlyStop {
-    /// Smallest decrease of the best objective that counts as improvement.
-    pub tolerance: f64,
-    /// Generations without improvement before stopping (≥ 1).
-    pub patience: usize,
-}
-
-impl EarlyStop {
-    /// Checks `tolerance >= 0` and `patience >= 1`; errors name `field.*`.
-    pub fn validate(&self, field: &str) -> Result<()> {
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(Error::config(
-                format!("{field}.tolerance"),
-                format!("must be finite and >= 0, got {}", self.tolerance),
-            ));
-        }
-        if self.patience == 0 {
-            return Err(Error::config(
-                format!("{field}.patience"),
-                "must be at least 1 generation, got 0",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// When a run stops: after `g_max` generations, when the next generation
-/// would exceed `max_evaluations`, or on an [`EarlyStop`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// `G_max`, the number of generations (paper: 1000).
-    pub g_max: usize,
-    /// Objective-evaluation budget for the whole run (the initial
-    /// evaluation included), if any.
-    pub max_evaluations: Option<usize>,
-    /// Optional early stop.
-    pub early_stop: Option<EarlyStop>,
-}
-
-/// What one computed generation spent, and whether it left the
-/// population at a fixed point.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Spent {
-    /// Objective evaluations the generation spent.
-    pub(crate) evaluations: usize,
-    /// `Some(e)`: the population is now a fixed point of the engine, every
-    /// later generation would leave genomes and objective values bitwise as
-    /// they are and spend `e` evaluations (see [`run_generations`]).
-    pub(crate) then_fixed: Option<usize>,
-}
-
-impl Spent {
-    /// A generation after which the engine claims no fixed point.
-    #[inline]
-    pub(crate) fn evaluations(evaluations: usize) -> Self {
-        Self {
-            evaluations,
-            then_fixed: None,
-        }
-    }
-}
-
-/// What [`run_generations`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Ran {
-    /// Generations of the run, the skipped ones included.
-    pub(crate) generations: usize,
-    /// Evaluations of the run, those of the skipped generations included.
-    pub(crate) evaluations: usize,
-    /// Of `generations`, those not computed (the exact exit).
-    pub(crate) skipped: usize,
-    /// Why the run stopped.
-    pub(crate) termination: Termination,
-    /// The last generation (counted from 1) that lowered the best
-    /// objective; 0 when none did.
-    pub(crate) last_improvement: usize,
-}
-
-impl Ran {
-    /// The run as a [`crate::optim::SearchResult`] with the engine's
-    /// `extra`.
-    pub(crate) fn result<X>(self, extra: X) -> crate::optim::SearchResult<X> {
-        crate::optim::SearchResult {
-            generations: self.generations,
-            evaluations: self.evaluations,
-            skipped: self.skipped,
-            termination: self.termination,
-            last_improvement: self.last_improvement,
-            extra,
-        }
-    }
-}
-
-/// The generation loop of every engine (DE, PSO, GA): runs `generation`
-/// (one generation on `pop`) while `limits` allow another generation of
-/// `cost` evaluations; after each, the best objective goes to `trace`
-/// (when given) and the early stop is checked.
-///
-/// The exact exit: once a generation reports [`Spent::then_fixed`], no
-/// later generation can change `pop`, so the remaining ones are counted
-/// (generations, evaluations, trace, early stop, exactly as if run) but not
-/// computed. The result is bit-identical to computing them, provided the
-/// random draws they would have made are used nowhere else (each
-/// population has a stream of its own, see [`crate::optim::Scope`]).
-#[inline]
-pub(crate) fn run_generations(
-    pop: &mut SearchPopulation,
-    limits: Limits,
-    cost: usize,
-    mut trace: Option<&mut Vec<f64>>,
-    mut generation: impl FnMut(&mut SearchPopulation) -> Spent,
-) -> Ran {
-    let mut previous = pop.fitness[pop.best()];
-    let mut stop = StopTracker::new(limits.early_stop, previous);
-    let mut ran = Ran {
-        generations: 0,
-        evaluations: 0,
-        skipped: 0,
-        termination: Termination::MaxGenerations,
-        last_improvement: 0,
-    };
-    let mut fixed = None;
-    while limits.allow(ran.generations, ran.evaluations, cost) {
-        match fixed {
-            Some(e) => {
-                ran.evaluations += e;
-                ran.skipped += 1;
-            }
-            None => {
-                let s = generation(pop);
-                ran.evaluations += s.evaluations;
-                fixed = s.then_fixed;
-            }
-        }
-        ran.generations += 1;
-        let best = pop.fitness[pop.best()];
-        if best < previous {
-            ran.last_improvement = ran.generations;
-        }
-        previous = best;
-        if stop.end_generation(best, trace.as_deref_mut()) {
-            ran.termination = Termination::EarlyStop;
-            break;
-        }
-    }
-    if ran.termination != Termination::EarlyStop && ran.generations < limits.g_max {
-        ran.termination = Termination::MaxEvaluations;
-    }
-    if ran.skipped > 0 {
-        ran.termination = Termination::FixedPoint;
-    }
-    ran
-}
-
-impl Limits {
-    /// Whether one more generation, costing `cost` evaluations, may run
-    /// after `generations` generations and `evaluations` evaluations.
-    #[inline]
-    fn allow(&self, generations: usize, evaluations: usize, cost: usize) -> bool {
-        generations < self.g_max && self.max_evaluations.is_none_or(|m| evaluations + cost <= m)
-    }
-}
-
-/// Tracks the early-stop rule over generations.
-#[derive(Debug, Clone, Copy)]
-struct StopTracker {
-    rule: Option<EarlyStop>,
-    reference: f64,
-    stale: usize,
-}
-
-impl StopTracker {
-    fn new(rule: Option<EarlyStop>, best: f64) -> Self {
-        Self {
-            rule,
-            reference: best,
-            stale: 0,
-        }
-    }
-    /// Ends a generation whose best objective is `best`: pushes it to
-    /// `trace` (when given) and records it; true when the run should stop.
-    #[inline]
-    fn end_generation(&mut self, best: f64, trace: Option<&mut Vec<f64>>) -> bool {
-        if let Some(t) = trace {
-            t.push(best);
-        }
-        self.should_stop(best)
-    }
-    /// Records the best after a generation; true when the run should stop.
-    #[inline]
-    fn should_stop(&mut self, best: f64) -> bool {
-        let Some(r) = self.rule else { return false };
-        if self.reference - best > r.tolerance || (self.reference.is_infinite() && best.is_finite())
-        {
-            self.reference = best;
-            self.stale = 0;
-            false
-        } else {
-            self.stale += 1;
-            self.stale >= r.patience
-        }
-    }
-}
-
 /// Bound repair of eq. 16 for one gene of trial `u` with target value `x`:
 /// `u > U → U + rand·(x − U)`, `u < L → L + rand·(x − L)`, unchanged
 /// otherwise. With a target inside `[L, U]` the result is inside too; a
@@ -539,7 +329,7 @@ pub fn repair_gene(u: f64, x: f64, lo: f64, hi: f64, angle: bool, rng: &mut Rng)
 /// Whether [`repair_gene`] gives back `x` itself, bit for bit and without
 /// a random draw, when trial and target gene are both `x`.
 #[inline]
-pub(crate) fn repair_keeps(x: f64, lo: f64, hi: f64, angle: bool) -> bool {
+pub fn repair_keeps(x: f64, lo: f64, hi: f64, angle: bool) -> bool {
     let r = unwrap_to_box(x, lo, hi, angle);
     !(r > hi || r < lo) && store_gene(r, angle).to_bits() == x.to_bits()
 }
@@ -550,11 +340,11 @@ pub fn diff(a: f64, b: f64, angle: bool) -> f64 {
     if angle { wrap_angle(a - b) } else { a - b }
 }
 
-/// Puts a gene back in its box without randomness (used by PSO and GA):
+/// Puts a gene back in its box without randomness (PSO and GA):
 /// the gene relative to the box ([`unwrap_to_box`]) clamped to `[lo, hi]`
 /// and stored ([`store_gene`]); also whether it had left the box.
 #[inline]
-pub(crate) fn clamp_gene(v: f64, lo: f64, hi: f64, angle: bool) -> (f64, bool) {
+pub fn clamp_gene(v: f64, lo: f64, hi: f64, angle: bool) -> (f64, bool) {
     let r = unwrap_to_box(v, lo, hi, angle);
     let out = r < lo || r > hi;
     (store_gene(r.clamp(lo, hi), angle), out)

@@ -3,7 +3,7 @@
 
 use external_optimizer::{Annealing, RandToBest2};
 use metapf::optim::config::from_toml_str;
-use metapf::optim::prelude::*;
+use metapf::prelude::*;
 use metapf::optim::testing::check_optimizer;
 use metapf::rng::purpose;
 

@@ -2,57 +2,36 @@
 //! crossover (eq. 15), bound repair (eq. 16) and greedy selection (eq. 17),
 //! with the multi-strategy bookkeeping of section IV.B.
 //!
-//! One [`Evolver`] serves single-strategy DE, multi-strategy DE, the filter
-//! stage (both population scopes) and plain function minimisation: there is
-//! no second copy of the DE loop. Its buffers are allocated once per
-//! population; a generation allocates nothing.
+//! One [`DeEngine`] (an [`Engine`]) serves single-strategy DE,
+//! multi-strategy DE, the filter stage (both population scopes) and plain
+//! function minimisation: there is no second copy of the DE loop. Its
+//! buffers ([`DeState`]) are allocated once per population; a generation
+//! allocates nothing.
+//!
+//! The exact exit: when a generation leaves every genome of the population
+//! bitwise identical (and the target inside every row's box, and the
+//! strategy in use maps identical vectors to themselves for every `F` of its
+//! pool), no later generation can change the population: every mutant
+//! equals the target, so every trial does, it evaluates to the target's own
+//! objective value and eq. 17 keeps it. [`DeEngine::step`] then reports a
+//! fixed point and [`crate::optim::engine::search`] counts the remaining
+//! generations without computing them, which gives the same population and
+//! the same [`StrategyUsage`] as computing them. It applies only once no
+//! generation can be scored any more (a single strategy, or an MDE winner
+//! already locked): during a selection phase the skipped random strategy
+//! draws would change the scores. It assumes the objective is a function of
+//! (row, genome), as everywhere in this crate.
 
 use super::StrategyEntry;
 use super::selection::{StrategyPlan, StrategyUsage};
 use super::strategy::{Builtin, MutationContext};
 use crate::error::{Error, Result};
+use crate::optim::engine::{Engine, Generation, SearchStats};
 use crate::optim::search::{
-    Limits, PopulationObjective, SearchPopulation, Spent, below, repair_gene, repair_keeps,
-    run_generations, sanitize,
+    PopulationObjective, SearchPopulation, below, repair_gene, repair_keeps, sanitize,
 };
 use crate::rng::Rng;
 use rand::RngExt;
-
-/// What a run of generations did.
-///
-/// The exact exit: when a generation leaves every genome of the population
-/// bitwise identical (and the target inside every row's box, and the
-/// strategy in use maps identical vectors to themselves for every `F` of its
-/// pool), no later generation can change the population: every mutant
-/// equals the target, so every trial does, it evaluates to the target's own
-/// objective value and eq. 17 keeps it. The remaining generations are then
-/// counted but not computed, which gives the same population and the same
-/// [`StrategyUsage`] as computing them. It applies only once no generation
-/// can be scored any more (a single strategy, or an MDE winner already
-/// locked): during a selection phase the skipped random strategy draws
-/// would change the scores. It assumes the objective is a function of
-/// (row, genome), as everywhere in this crate.
-///
-/// `generations` and `evaluations` describe the run as defined by
-/// [`Limits`] (a literal `G_max = 1000` run reports 1000), `skipped` how
-/// many of those generations were not computed.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RunStats {
-    /// Generations run, the skipped ones included.
-    pub generations: usize,
-    /// Objective evaluations spent by the generations (trial vectors, plus
-    /// the difference vectors of a `literal` LDIF ranking), a skipped
-    /// generation counting those it would have spent; the initial
-    /// evaluation of the population is not included.
-    pub evaluations: usize,
-    /// Of `generations`, those skipped by the exact exit.
-    pub skipped: usize,
-    /// Why the run stopped.
-    pub termination: crate::optim::Termination,
-    /// The last generation (counted from 1) that lowered the best
-    /// objective; 0 when none did.
-    pub last_improvement: usize,
-}
 
 /// Per-strategy facts the generation loop needs, read once.
 #[derive(Debug, Clone, Copy)]
@@ -67,73 +46,84 @@ struct EntryMeta {
     builtin: Option<Builtin>,
 }
 
-/// The DE engine for one population of `NP` genomes of length `D`.
+/// The DE engine (an [`Engine`]): the strategy entries, the plan that says
+/// which of them each target uses, `NP` of a per-particle population and
+/// whether the exact exit is on.
 ///
 /// ```
-/// use metapf::optim::de::{Evolver, StrategyEntry, StrategyPlan};
+/// use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
+/// use metapf::optim::engine::search;
 /// use metapf::optim::{Limits, SearchPopulation};
 /// use metapf::optim::de::strategy::Rand1;
 /// use metapf::rng::stream;
 ///
-/// let entries = [StrategyEntry::new(Rand1 {}, 0.5, 0.9)];
+/// let de = DeEngine::new(vec![StrategyEntry::new(Rand1 {}, 0.5, 0.9)], 20, StrategyPlan::Fixed(0))?;
 /// let mut rng = stream(1, &[0]);
 /// let mut pop = SearchPopulation::uniform(&[-5.0; 3], &[5.0; 3], 20, &[false; 3], &mut rng)?;
 /// let mut sphere = |_: usize, x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
 /// pop.evaluate_all(&mut sphere);
-/// let mut de = Evolver::new(&entries, 20, 3, StrategyPlan::Fixed(0))?;
 /// let limits = Limits { g_max: 300, max_evaluations: None, early_stop: None };
-/// let stats = de.run(&mut pop, &mut sphere, &mut rng, limits, None);
-/// assert_eq!(stats.generations, 300);
+/// let r = search(&de, &mut pop, &mut sphere, &mut rng, limits, None)?;
+/// assert_eq!(r.stats.generations, 300);
 /// assert!(pop.fitness[pop.best()] < 1e-8);
 /// # Ok::<(), metapf::Error>(())
 /// ```
-#[derive(Debug)]
-pub struct Evolver<'a> {
-    entries: &'a [StrategyEntry],
+#[derive(Debug, Clone)]
+pub struct DeEngine {
+    entries: Vec<StrategyEntry>,
     meta: Vec<EntryMeta>,
     plan: StrategyPlan,
+    np: usize,
+    slots: usize,
+    extra_evaluations: usize,
+    exact_exit: bool,
+}
+
+/// What one DE population keeps between generations: the trial buffers
+/// (allocated once), the strategy record and the generation count.
+#[derive(Debug, Clone)]
+pub struct DeState {
     np: usize,
     d: usize,
     trials: Vec<f64>,
     trial_fit: Vec<f64>,
     used: Vec<usize>,
     scratch: Vec<f64>,
+    r: Vec<usize>,
     usage: StrategyUsage,
     generation: usize,
-    r: Vec<usize>,
-    extra_evaluations: usize,
-    exact_exit: bool,
+    /// The strategy of the fixed point the last generation reached.
+    locked: Option<usize>,
 }
 
-impl<'a> Evolver<'a> {
-    /// An engine for `NP = np` genomes of length `d` using `entries`
-    /// according to `plan`. Errors when a strategy needs more distinct
-    /// vectors than the population has (`NP >= k + 1`), when `entries` is
-    /// empty, or when the plan names a strategy that does not exist.
-    pub fn new(
-        entries: &'a [StrategyEntry],
-        np: usize,
-        d: usize,
-        plan: StrategyPlan,
-    ) -> Result<Self> {
-        if entries.is_empty() {
-            return Err(Error::config(
-                "strategies",
-                "at least one mutation strategy is needed",
-            ));
-        }
-        if d == 0 {
-            return Err(Error::input("genome", "genome dimension D is 0"));
-        }
-        if let StrategyPlan::Fixed(s) = plan
-            && s >= entries.len()
-        {
-            return Err(Error::config(
-                "strategies",
-                format!("strategy {s} does not exist ({} given)", entries.len()),
-            ));
-        }
-        check_population(entries, np, "np")?;
+impl DeState {
+    /// Generations run so far (those skipped by the exact exit are added
+    /// by [`Engine::finish`]).
+    pub fn generations(&self) -> usize {
+        self.generation
+    }
+
+    /// How each strategy was used and scored so far.
+    pub fn usage(&self) -> &StrategyUsage {
+        &self.usage
+    }
+}
+
+impl DeEngine {
+    /// An engine using `entries` according to `plan`, for per-particle
+    /// populations of `NP = np`. Errors when `entries` is empty, when the
+    /// plan names a strategy that does not exist, or when a strategy needs
+    /// more distinct vectors than `NP` has (`NP >= k + 1`).
+    pub fn new(entries: Vec<StrategyEntry>, np: usize, plan: StrategyPlan) -> Result<Self> {
+        let engine = Self::unchecked(entries, np, plan);
+        engine.check_entries()?;
+        check_population(&engine.entries, np, "np")?;
+        Ok(engine)
+    }
+
+    /// The engine without the checks of [`DeEngine::new`]; they run again
+    /// when a search starts.
+    pub(crate) fn unchecked(entries: Vec<StrategyEntry>, np: usize, plan: StrategyPlan) -> Self {
         let meta = entries
             .iter()
             .map(|e| EntryMeta {
@@ -145,59 +135,86 @@ impl<'a> Evolver<'a> {
             .collect::<Vec<_>>();
         let slots = meta.iter().map(|m| m.skip + m.vectors).max().unwrap_or(0);
         let extra_evaluations = meta.iter().map(|m| m.extra).max().unwrap_or(0);
-        Ok(Self {
+        Self {
             entries,
             meta,
             plan,
+            np,
+            slots,
+            extra_evaluations,
+            exact_exit: true,
+        }
+    }
+
+    /// With `false`, every generation is computed even after the
+    /// population has reached a fixed point (see the [module docs](self));
+    /// the result is the same, only slower. Default `true`.
+    pub fn with_exact_exit(mut self, on: bool) -> Self {
+        self.exact_exit = on;
+        self
+    }
+
+    /// A fresh state for a population of `np` genomes of length `d` (what
+    /// [`Engine::start`] gives), for driving [`DeEngine::generation`] by
+    /// hand. Errors as [`DeEngine::new`] does, and when `d == 0`.
+    pub fn state(&self, np: usize, d: usize) -> Result<DeState> {
+        self.check_entries()?;
+        if d == 0 {
+            return Err(Error::input("genome", "genome dimension D is 0"));
+        }
+        check_population(&self.entries, np, "np")?;
+        Ok(DeState {
             np,
             d,
             trials: vec![0.0; np * d],
             trial_fit: vec![0.0; np],
             used: vec![0; np],
             scratch: vec![0.0; 2 * d],
-            usage: StrategyUsage::new(entries.len()),
+            r: vec![0; self.slots],
+            usage: StrategyUsage::new(self.entries.len()),
             generation: 0,
-            r: vec![0; slots],
-            extra_evaluations,
-            exact_exit: true,
+            locked: None,
         })
     }
 
-    /// With `false`, every generation is computed even after the
-    /// population has reached a fixed point (see [`RunStats`]); the result
-    /// is the same, only slower. Default `true`.
-    pub fn with_exact_exit(mut self, on: bool) -> Self {
-        self.exact_exit = on;
-        self
+    /// The strategy entries.
+    pub fn entries(&self) -> &[StrategyEntry] {
+        &self.entries
     }
 
-    /// Generations run so far.
-    pub fn generations(&self) -> usize {
-        self.generation
-    }
-
-    /// How each strategy was used and scored so far.
-    pub fn usage(&self) -> &StrategyUsage {
-        &self.usage
-    }
-
-    /// Consumes the engine, returning its usage record.
-    pub fn into_usage(self) -> StrategyUsage {
-        self.usage
+    pub(crate) fn check_entries(&self) -> Result<()> {
+        if self.entries.is_empty() {
+            return Err(Error::config(
+                "strategies",
+                "at least one mutation strategy is needed",
+            ));
+        }
+        if let StrategyPlan::Fixed(s) = self.plan
+            && s >= self.entries.len()
+        {
+            return Err(Error::config(
+                "strategies",
+                format!("strategy {s} does not exist ({} given)", self.entries.len()),
+            ));
+        }
+        for e in &self.entries {
+            e.strategy.validate()?;
+        }
+        Ok(())
     }
 
     /// The strategy every target must use this generation, or `None` when
     /// each target draws one uniformly; and whether the generation lies in
     /// the selection phase (its results are scored).
     #[inline]
-    fn active(&self) -> (Option<usize>, bool) {
+    fn active(&self, st: &DeState) -> (Option<usize>, bool) {
         match self.plan {
             StrategyPlan::Fixed(s) => (Some(s), false),
             StrategyPlan::Uniform => (None, true),
-            StrategyPlan::Phase { generations, .. } => match self.usage.winner {
+            StrategyPlan::Phase { generations, .. } => match st.usage.winner {
                 Some(w) => (Some(w), false),
                 None if generations == 0 => (None, true),
-                None => (None, self.generation < generations),
+                None => (None, st.generation < generations),
             },
         }
     }
@@ -217,42 +234,45 @@ impl<'a> Evolver<'a> {
     /// gene taken from the target is the target's own value (inside the
     /// box whenever the target is).
     ///
+    /// This is [`Engine::step`] without the exact exit's fixed-point test.
+    ///
     /// # Panics
-    /// When `pop` does not have this engine's `NP` and `D`.
+    /// When `pop` does not have the `NP` and `D` that `st` was started with.
     pub fn generation<O: PopulationObjective + ?Sized>(
-        &mut self,
+        &self,
+        st: &mut DeState,
         pop: &mut SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
     ) -> (usize, usize) {
         assert!(
-            pop.np == self.np && pop.d == self.d,
-            "population is {}x{}, engine {}x{}",
+            pop.np == st.np && pop.d == st.d,
+            "population is {}x{}, engine state {}x{}",
             pop.np,
             pop.d,
-            self.np,
-            self.d
+            st.np,
+            st.d
         );
-        let (fixed, in_phase) = self.active();
+        let (fixed, in_phase) = self.active(st);
         // The generator works on a local copy of the stream (not behind
         // the caller's reference, so it need not be reloaded after every
         // store) and, for the common genome lengths, on a constant `D`:
         // the same code specialised, the same draws in the same order.
         let mut local = rng.clone();
-        let mut evaluations = match self.d {
-            3 => self.make_trials(pop, obj, &mut local, fixed, 3),
-            2 => self.make_trials(pop, obj, &mut local, fixed, 2),
-            d => self.make_trials(pop, obj, &mut local, fixed, d),
+        let mut evaluations = match st.d {
+            3 => self.make_trials(st, pop, obj, &mut local, fixed, 3),
+            2 => self.make_trials(st, pop, obj, &mut local, fixed, 2),
+            d => self.make_trials(st, pop, obj, &mut local, fixed, d),
         };
         *rng = local;
-        let d = self.d;
-        obj.evaluate_rows(&self.trials, d, &mut self.trial_fit);
-        sanitize(&mut self.trial_fit);
-        evaluations += self.np;
+        let d = st.d;
+        obj.evaluate_rows(&st.trials, d, &mut st.trial_fit);
+        sanitize(&mut st.trial_fit);
+        evaluations += st.np;
         // eq. 17: greedy selection, ties go to the trial
         let mut improved = 0;
-        let usage = &mut self.usage;
-        for (i, (&fu, &s)) in self.trial_fit.iter().zip(&self.used).enumerate() {
+        let usage = &mut st.usage;
+        for (i, (&fu, &s)) in st.trial_fit.iter().zip(&st.used).enumerate() {
             let fx = pop.fitness[i];
             let wins = fu <= fx;
             if in_phase {
@@ -265,37 +285,38 @@ impl<'a> Evolver<'a> {
                 usage.uses_after[s] += 1;
             }
             if wins {
-                pop.genomes[i * d..i * d + d].copy_from_slice(&self.trials[i * d..i * d + d]);
+                pop.genomes[i * d..i * d + d].copy_from_slice(&st.trials[i * d..i * d + d]);
                 pop.fitness[i] = fu;
                 improved += 1;
             }
         }
-        self.generation += 1;
+        st.generation += 1;
         if let StrategyPlan::Phase { generations, score } = self.plan
             && generations > 0
-            && self.generation == generations
-            && self.usage.winner.is_none()
+            && st.generation == generations
+            && st.usage.winner.is_none()
         {
-            self.usage.select_winner(score, generations);
+            st.usage.select_winner(score, generations);
         }
         (improved, evaluations)
     }
 
-    /// The trial vectors of one generation into `self.trials` (their
-    /// strategies into `self.used`), every target using strategy `fixed`
+    /// The trial vectors of one generation into `st.trials` (their
+    /// strategies into `st.used`), every target using strategy `fixed`
     /// or drawing one; returns the evaluations the strategies spent.
-    /// `d == self.d`, passed so that an inlined call with a constant
+    /// `d == st.d`, passed so that an inlined call with a constant
     /// specialises the loops.
     #[inline(always)]
     fn make_trials<O: PopulationObjective + ?Sized>(
-        &mut self,
+        &self,
+        st: &mut DeState,
         pop: &SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
         fixed: Option<usize>,
         d: usize,
     ) -> usize {
-        let np = self.np;
+        let np = st.np;
         let n_strategies = self.entries.len();
         let best = pop.best();
         let mut evaluations = 0;
@@ -304,10 +325,10 @@ impl<'a> Evolver<'a> {
         let ang = &pop.angles[..d];
         let g = &pop.genomes[..np * d];
         let fit = &pop.fitness[..np];
-        let used = &mut self.used[..np];
-        let trials = &mut self.trials[..np * d];
-        let (entries, metas) = (self.entries, &self.meta[..]);
-        let (slots, scratch) = (&mut self.r[..], &mut self.scratch[..d]);
+        let used = &mut st.used[..np];
+        let trials = &mut st.trials[..np * d];
+        let (entries, metas) = (&self.entries[..], &self.meta[..]);
+        let (slots, scratch) = (&mut st.r[..], &mut st.scratch[..d]);
         let shared_box = pop.shared_bounds();
         for i in 0..np {
             let s = match fixed {
@@ -378,13 +399,13 @@ impl<'a> Evolver<'a> {
     /// When `pop` is a fixed point of every later generation (see
     /// [`RunStats`]): the strategy they would all use, and the evaluations
     /// each would spend.
-    fn fixed_point(&mut self, pop: &SearchPopulation) -> Option<(usize, usize)> {
+    fn fixed_point(&self, st: &mut DeState, pop: &SearchPopulation) -> Option<(usize, usize)> {
         let s = match self.plan {
             StrategyPlan::Fixed(s) => s,
-            StrategyPlan::Phase { .. } => self.usage.winner?,
+            StrategyPlan::Phase { .. } => st.usage.winner?,
             StrategyPlan::Uniform => return None,
         };
-        let (np, d) = (self.np, self.d);
+        let (np, d) = (st.np, st.d);
         let x = pop.row(0);
         if !pop.genomes[..np * d]
             .chunks_exact(d)
@@ -412,9 +433,9 @@ impl<'a> Evolver<'a> {
         // an LDIF ranking picks between two zero differences)
         let entry = &self.entries[s];
         let meta = self.meta[s];
-        let r = &mut self.r[..meta.skip + meta.vectors];
+        let r = &mut st.r[..meta.skip + meta.vectors];
         r.fill(0);
-        let (v, scratch) = self.scratch.split_at_mut(d);
+        let (v, scratch) = st.scratch.split_at_mut(d);
         let mut rng = crate::rng::stream(0, &[]);
         let mut constant = |_: &[f64]| 0.0;
         for &f in entry.f.values() {
@@ -439,46 +460,63 @@ impl<'a> Evolver<'a> {
         }
         Some((s, np * (1 + meta.extra)))
     }
+}
 
-    /// Runs generations on `pop` (already evaluated) until `limits` stop
-    /// it; with `trace`, pushes the best objective after each generation.
-    /// Stops computing at a fixed point (the exact exit, see [`RunStats`]).
-    pub fn run<O: PopulationObjective + ?Sized>(
-        &mut self,
+impl Engine for DeEngine {
+    type State = DeState;
+    type Extra = StrategyUsage;
+
+    fn population_size(&self) -> usize {
+        self.np
+    }
+
+    /// `NP >= k + 1` for every strategy entry.
+    fn check_np(&self, np: usize, field: &str) -> Result<()> {
+        check_population(&self.entries, np, field)
+    }
+
+    fn evaluations_per_generation(&self, np: usize) -> usize {
+        np * (1 + self.extra_evaluations)
+    }
+
+    fn start(&self, pop: &SearchPopulation) -> Result<DeState> {
+        self.state(pop.np, pop.d)
+    }
+
+    /// [`DeEngine::generation`], then, with the exact exit on, the
+    /// fixed-point test (see the [module docs](self)).
+    #[inline]
+    fn step<O: PopulationObjective + ?Sized>(
+        &self,
+        st: &mut DeState,
         pop: &mut SearchPopulation,
         obj: &mut O,
         rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> RunStats {
-        let per_generation = self.np * (1 + self.extra_evaluations);
-        let mut locked = None;
-        let ran = run_generations(pop, limits, per_generation, trace, |pop| {
-            let evaluations = self.generation(pop, obj, rng).1;
-            let fixed = if self.exact_exit {
-                self.fixed_point(pop)
-            } else {
-                None
-            };
-            locked = fixed.map(|(s, _)| s);
-            Spent {
-                evaluations,
-                then_fixed: fixed.map(|(_, e)| e),
-            }
-        });
-        // the skipped generations' bookkeeping, as `generation` would do it
-        // (after the selection phase: every target uses the locked strategy)
-        if let Some(s) = locked {
-            self.generation += ran.skipped;
-            self.usage.uses_after[s] += self.np * ran.skipped;
+    ) -> Generation {
+        let evaluations = self.generation(st, pop, obj, rng).1;
+        let fixed = if self.exact_exit {
+            self.fixed_point(st, pop)
+        } else {
+            None
+        };
+        st.locked = fixed.map(|(s, _)| s);
+        match fixed {
+            Some((_, later)) => Generation::then_fixed(evaluations, later),
+            None => Generation::spent(evaluations),
         }
-        RunStats {
-            generations: ran.generations,
-            evaluations: ran.evaluations,
-            skipped: ran.skipped,
-            termination: ran.termination,
-            last_improvement: ran.last_improvement,
+    }
+
+    /// The strategy record, with the skipped generations' bookkeeping as
+    /// [`DeEngine::generation`] would do it (after the selection phase:
+    /// every target uses the locked strategy).
+    fn finish(&self, mut st: DeState, stats: &SearchStats) -> StrategyUsage {
+        if let Some(s) = st.locked
+            && stats.skipped > 0
+        {
+            st.generation += stats.skipped;
+            st.usage.uses_after[s] += st.np * stats.skipped;
         }
+        st.usage
     }
 }
 

@@ -2,11 +2,11 @@
 
 use super::selection::{PhaseUnit, SelectionScore, StrategyPlan, StrategyUsage};
 use super::strategy::{Best1, Best1Ldif, MeanHdifLdif};
-use super::{DeSearch, StrategyEntry, validate_run};
-use crate::error::{Error, Result};
+use super::{DeEngine, StrategyEntry};
+use crate::error::Result;
+use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
-use crate::optim::scope::{RunSettings, Scope, ScopedOptimizer};
-use crate::optim::search::EarlyStop;
+use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
 use crate::optim::{
     GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
@@ -65,7 +65,7 @@ pub struct MdeConfig {
     pub score: SelectionScore,
     /// Stop computing a population's generations once it has reached a
     /// bitwise fixed point after the selection phase (same result, see
-    /// [`super::RunStats`]); `false` computes every generation. Default `true`.
+    /// [`DeEngine`]); `false` computes every generation. Default `true`.
     pub exact_exit: bool,
     /// Run state (not configuration, never serialised): the
     /// `filter-steps` selection record and the last optimisation's
@@ -125,13 +125,8 @@ impl MdeConfig {
         self.state.last.as_ref()
     }
 
-    fn de_search(&self, plan: StrategyPlan) -> DeSearch {
-        DeSearch {
-            entries: self.strategies.clone(),
-            plan,
-            np: self.np,
-            exact_exit: self.exact_exit,
-        }
+    fn de_engine(&self, plan: StrategyPlan) -> DeEngine {
+        DeEngine::unchecked(self.strategies.clone(), self.np, plan).with_exact_exit(self.exact_exit)
     }
 
     fn generation_plan(&self) -> StrategyPlan {
@@ -171,15 +166,15 @@ fn majority_winner(records: &[StrategyUsage], n: usize) -> Option<(usize, Option
 
 /// As a plain minimiser there are no filter steps: the selection phase
 /// counts generations whatever `phase_unit` says.
-impl ScopedOptimizer for MdeConfig {
-    type Engine = DeSearch;
-    fn engine(&self) -> Cow<'_, DeSearch> {
-        Cow::Owned(self.de_search(self.generation_plan()))
+impl PopulationOptimizer for MdeConfig {
+    type Engine = DeEngine;
+    fn engine(&self) -> Cow<'_, DeEngine> {
+        Cow::Owned(self.de_engine(self.generation_plan()))
     }
     /// Unit `filter-steps`: every strategy in play until the run's winner is
     /// locked, then the winner alone.
-    fn step_engine(&self) -> Cow<'_, DeSearch> {
-        Cow::Owned(self.de_search(match self.phase_unit {
+    fn step_engine(&self) -> Cow<'_, DeEngine> {
+        Cow::Owned(self.de_engine(match self.phase_unit {
             PhaseUnit::Generations => self.generation_plan(),
             PhaseUnit::FilterSteps => {
                 match self.state.accumulated.as_ref().and_then(|a| a.winner) {
@@ -205,29 +200,13 @@ impl WeightOptimizer for MdeConfig {
     }
 
     fn validate(&self) -> Result<()> {
-        validate_run(self.np, self.g_max, &self.early_stop)?;
-        if self.strategies.is_empty() {
-            return Err(Error::config(
-                "strategies",
-                "at least one mutation strategy is needed",
-            ));
-        }
+        self.settings().validate()?;
         for (s, e) in self.strategies.iter().enumerate() {
             e.validate(&format!("strategies[{s}]"))?;
-            let k = e.strategy.vectors();
-            if self.np < k + 1 {
-                return Err(Error::config(
-                    "np",
-                    format!(
-                        "strategies[{s}] ({}) needs {k} distinct vectors besides the target, so NP >= {}; got NP = {}",
-                        e.strategy.name(),
-                        k + 1,
-                        self.np
-                    ),
-                ));
-            }
         }
-        Ok(())
+        let engine = self.engine();
+        engine.check_entries()?;
+        engine.check_np(self.np, "np")
     }
 
     fn reset(&mut self) {

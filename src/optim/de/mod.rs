@@ -1,6 +1,6 @@
 //! Differential evolution (section IV of the paper): single-strategy DE
 //! ([`DeConfig`], type `de`) and multi-strategy DE ([`MdeConfig`], type
-//! `mde`), both driven by the one [`Evolver`].
+//! `mde`), both run by the one [`DeEngine`].
 //!
 //! The algorithm, as fixed by the design notes and the paper:
 //! - initialisation, eq. 9: uniform in `[x^L, x^U]`; a per-particle
@@ -21,18 +21,17 @@ mod mde;
 mod selection;
 pub mod strategy;
 
-pub use engine::{Evolver, RunStats};
+pub use engine::{DeEngine, DeState};
 pub use mde::{MdeConfig, SelectionReport};
 pub use selection::{PhaseUnit, SelectionScore, StrategyPlan, StrategyUsage};
 
 use crate::error::{Error, Result};
+use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
-use crate::optim::scope::{PopulationSearch, RunSettings, Scope, ScopedOptimizer, SearchResult};
-use crate::optim::search::{EarlyStop, Limits, PopulationObjective, SearchPopulation};
+use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
 use crate::optim::{
     GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
-use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use strategy::{MutationStrategy, Rand1};
@@ -87,28 +86,14 @@ impl StrategyEntry {
             }
         };
         self.f.validate(&name("f"), 0.0, 2.0)?;
-        self.cr.validate(&name("cr"), 0.0, 1.0)
+        self.cr.validate(&name("cr"), 0.0, 1.0)?;
+        self.strategy.validate().map_err(|e| match e {
+            Error::InvalidConfig { field, reason } => {
+                Error::config(format!("{}{field}", name("strategy.")), reason)
+            }
+            other => other,
+        })
     }
-}
-
-/// Checks the settings every DE-family optimiser has.
-pub(crate) fn validate_run(np: usize, g_max: usize, early_stop: &Option<EarlyStop>) -> Result<()> {
-    if g_max == 0 {
-        return Err(Error::config(
-            "g_max",
-            "must be at least 1 generation, got 0",
-        ));
-    }
-    if np < 2 {
-        return Err(Error::config(
-            "np",
-            format!("a population needs at least 2 genomes, got {np}"),
-        ));
-    }
-    if let Some(e) = early_stop {
-        e.validate("early_stop")?;
-    }
-    Ok(())
 }
 
 /// Single-strategy DE as a filter stage (type tag `de`), e.g. DE-FastSLAM.
@@ -150,7 +135,7 @@ pub struct DeConfig {
     /// How weights are set afterwards.
     pub weight_update: WeightUpdate,
     /// Stop computing a population's generations once it has reached a
-    /// bitwise fixed point (same result, see [`RunStats`]); `false` computes
+    /// bitwise fixed point (same result, see [`DeEngine`]); `false` computes
     /// every generation. Default `true`.
     pub exact_exit: bool,
 }
@@ -182,56 +167,13 @@ impl DeConfig {
     }
 }
 
-/// The engine of a [`DeConfig`] or [`MdeConfig`] (its
-/// [`crate::optim::ScopedOptimizer::Engine`]): the strategy entries and
-/// the plan, run by an [`Evolver`] per population.
-#[derive(Debug, Clone)]
-pub struct DeSearch {
-    pub(crate) entries: Vec<StrategyEntry>,
-    pub(crate) plan: StrategyPlan,
-    pub(crate) np: usize,
-    pub(crate) exact_exit: bool,
-}
-
-impl PopulationSearch for DeSearch {
-    type Extra = StrategyUsage;
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn check_np(&self, np: usize, field: &str) -> Result<()> {
-        engine::check_population(&self.entries, np, field)
-    }
-    fn search<O: PopulationObjective + ?Sized>(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchResult<StrategyUsage>> {
-        let mut ev =
-            Evolver::new(&self.entries, pop.np, pop.d, self.plan)?.with_exact_exit(self.exact_exit);
-        let s = ev.run(pop, obj, rng, limits, trace);
-        Ok(SearchResult {
-            generations: s.generations,
-            evaluations: s.evaluations,
-            skipped: s.skipped,
-            termination: s.termination,
-            last_improvement: s.last_improvement,
-            extra: ev.into_usage(),
-        })
-    }
-}
-
-impl ScopedOptimizer for DeConfig {
-    type Engine = DeSearch;
-    fn engine(&self) -> Cow<'_, DeSearch> {
-        Cow::Owned(DeSearch {
-            entries: self.entries(),
-            plan: StrategyPlan::Fixed(0),
-            np: self.np,
-            exact_exit: self.exact_exit,
-        })
+impl PopulationOptimizer for DeConfig {
+    type Engine = DeEngine;
+    fn engine(&self) -> Cow<'_, DeEngine> {
+        Cow::Owned(
+            DeEngine::unchecked(self.entries(), self.np, StrategyPlan::Fixed(0))
+                .with_exact_exit(self.exact_exit),
+        )
     }
     fn settings(&self) -> RunSettings {
         RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
@@ -247,9 +189,9 @@ impl WeightOptimizer for DeConfig {
         self.strategy.name()
     }
     fn validate(&self) -> Result<()> {
-        validate_run(self.np, self.g_max, &self.early_stop)?;
+        self.settings().validate()?;
         self.entries()[0].validate("")?;
-        engine::check_population(&self.entries(), self.np, "np")
+        self.engine().check_np(self.np, "np")
     }
     fn optimize(
         &mut self,

@@ -139,6 +139,14 @@ pub trait MutationStrategy: CloneStrategy + Send + Sync + std::fmt::Debug {
     }
     /// Writes the mutant vector into `out` (`out.len() == D`).
     fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]);
+    /// Checks the strategy's own parameters; DE and MDE call it when their
+    /// configuration is validated and when a search starts. An error names
+    /// the parameter (`Error::config("weight", …)`): in a config it is
+    /// reported as `strategy.weight` (or `strategies[s].strategy.weight`).
+    /// `Ok` by default.
+    fn validate(&self) -> crate::Result<()> {
+        Ok(())
+    }
     /// A built-in strategy returns a copy of itself, so that the engine
     /// calls its [`MutationStrategy::mutate`] directly, inlined into the
     /// generation loop, instead of through the trait object (same code,

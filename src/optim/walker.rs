@@ -1,22 +1,28 @@
 //! # Writing an optimiser
 //!
 //! An optimiser is a [`WeightOptimizer`](super::WeightOptimizer): a
-//! serde-able configuration with a `type` tag. You write only the
-//! algorithm; the driver gives it the rest.
+//! serde-able configuration with a `type` tag. There are two ways to write
+//! one; both get the box of each particle, eq. 16 repair (angles
+//! included), evaluation counting, one seeded random stream per particle
+//! (same result for any thread count), the weight update and config
+//! files.
 //!
-//! **A population method** (like DE, PSO, GA) implements [`Evolve`]: how
-//! one generation `G → G+1` changes a [`SearchPopulation`] (genomes, their
-//! objective values, each row's box). Add a [`ScopedOptimizer`] impl
-//! naming its [`RunSettings`], and a three-line `WeightOptimizer` impl.
-//! It then gets, without more code: both population scopes
-//! ([`Scope`](super::Scope): one population per particle, or the particle
-//! set as the population), the initialisation of eq. 9 inside each
-//! particle's box, `G_max` and the early stop, the evaluation count, one
-//! seeded random stream per population (same result for any thread
-//! count), the weight update, config files, and [`super::minimize`] on a
-//! plain function:
+//! **A population method** (like DE, PSO, GA) is an
+//! [`Engine`](super::engine::Engine): how one generation `G → G+1` changes
+//! a [`SearchPopulation`](super::SearchPopulation) (genomes, their
+//! objective values, each row's box). Its configuration names the engine
+//! and its [`RunSettings`](super::RunSettings) in a
+//! [`PopulationOptimizer`](super::PopulationOptimizer) impl, and its
+//! `WeightOptimizer` impl is three lines. It then also gets both
+//! population scopes ([`Scope`](super::Scope): one population per
+//! particle, or the particle set as the population), the initialisation of
+//! eq. 9 inside each particle's box, `G_max`, the evaluation budget and
+//! the early stop, the exact exit, the last improving generation, and
+//! [`super::minimize`] on a plain function:
 //!
 //! ```
+//! use metapf::filter::FilterBuilder;
+//! use metapf::model::library::Ungm;
 //! use metapf::optim::prelude::*;
 //! use metapf::rand::RngExt;
 //!
@@ -38,15 +44,16 @@
 //!     }
 //! }
 //!
-//! impl Evolve for Jump {
+//! impl Engine for Jump {
 //!     type State = Vec<f64>; // the trial genome, allocated once per population
+//!     type Extra = ();
 //!     fn population_size(&self) -> usize {
 //!         self.np
 //!     }
-//!     fn start(&self, pop: &SearchPopulation) -> Vec<f64> {
-//!         vec![0.0; pop.d]
+//!     fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
+//!         Ok(vec![0.0; pop.d])
 //!     }
-//!     fn evolve(&self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut dyn PopulationObjective, rng: &mut Rng) -> usize {
+//!     fn step<O: PopulationObjective + ?Sized>(&self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut O, rng: &mut Rng) -> Generation {
 //!         let best = pop.best();
 //!         for i in 0..pop.np {
 //!             let (lo, hi) = pop.bounds(i);
@@ -54,18 +61,19 @@
 //!             for j in 0..pop.d {
 //!                 let (x, b) = (pop.row(i)[j], pop.row(best)[j]);
 //!                 let noise = self.jitter * (hi[j] - lo[j]) * (2.0 * rng.random::<f64>() - 1.0);
-//!                 u[j] = repair_eq16(x + t * (b - x) + noise, x, lo[j], hi[j], rng);
+//!                 u[j] = repair_gene(x + t * (b - x) + noise, x, lo[j], hi[j], pop.angles[j], rng);
 //!             }
 //!             let fu = obj.evaluate(i, u);
 //!             if fu <= pop.fitness[i] {
 //!                 pop.set_row(i, u, fu);
 //!             }
 //!         }
-//!         pop.np // evaluations spent
+//!         Generation::spent(pop.np)
 //!     }
+//!     fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
 //! }
 //!
-//! impl ScopedOptimizer for Jump {
+//! impl PopulationOptimizer for Jump {
 //!     type Engine = Self;
 //!     fn engine(&self) -> std::borrow::Cow<'_, Self> {
 //!         std::borrow::Cow::Borrowed(self)
@@ -79,8 +87,8 @@
 //! impl WeightOptimizer for Jump {
 //!     fn name(&self) -> String { "jump".into() }
 //!     fn validate(&self) -> Result<()> {
-//!         if self.np < 2 { return Err(Error::config("np", "needs at least 2 members")); }
-//!         Ok(())
+//!         self.settings().validate()?;
+//!         self.check_np(self.np, "np")
 //!     }
 //!     fn optimize(&mut self, p: &dyn GenomeProblem, pop: Population<'_>, ctx: StepContext) -> Result<OptimReport> {
 //!         Ok(self.run_step(p, pop, ctx)?.0)
@@ -139,103 +147,15 @@
 //! `FastSlamBuilder::new(&log).optimizer(opt).build::<TreeStore>()?`
 //! ([`crate::slam::fastslam::FastSlamBuilder`]).
 //!
-//! A mutation strategy for the DE engines is smaller still: see
+//! A mutation strategy for the DE engine is smaller still: see
 //! [`super::de::strategy`].
 
-use super::scope::{PopulationSearch, SearchResult, check_shapes};
-use super::search::{
-    Limits, PopulationObjective, SearchPopulation, Spent, repair_gene, run_generations,
-};
+use super::scope::check_shapes;
+use super::search::repair_gene;
 use super::{GenomeProblem, OptimReport, Population, StepContext, Termination, WeightUpdate};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::par::prelude::*;
 use crate::rng::{Rng, purpose, stream};
-
-#[allow(unused_imports)] // rustdoc links
-use super::scope::{RunSettings, ScopedOptimizer};
-
-/// One generation of a population method, in the spirit of argmin's
-/// `Solver::next_iter` and pagmo's `algorithm::evolve`: given the
-/// population of generation `G` (already evaluated), make generation
-/// `G+1` in place and return the objective evaluations spent.
-///
-/// Every type that implements it is a [`PopulationSearch`], so a
-/// [`ScopedOptimizer`] can name it as its engine.
-pub trait Evolve: Sync {
-    /// What the method keeps between generations of one population
-    /// (velocities, buffers …); `()` if nothing.
-    type State: Send;
-    /// `NP` of a per-particle population.
-    fn population_size(&self) -> usize;
-    /// Checks that a population of `np` rows can be evolved; `field` names
-    /// what set `np`. Default: `np >= 2`.
-    fn check_np(&self, np: usize, field: &str) -> Result<()> {
-        if np < 2 {
-            return Err(Error::config(
-                field,
-                format!("a population needs at least 2 genomes, got {np}"),
-            ));
-        }
-        Ok(())
-    }
-    /// The state for a fresh population (called once per search, after
-    /// the initial evaluation).
-    fn start(&self, pop: &SearchPopulation) -> Self::State;
-    /// Generation `G → G+1` on `pop`; returns the evaluations spent. Keep
-    /// the genomes inside their box ([`SearchPopulation::bounds`],
-    /// [`super::repair_gene`]) and `fitness` equal to the objective of each row.
-    fn evolve(
-        &self,
-        state: &mut Self::State,
-        pop: &mut SearchPopulation,
-        objective: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-    ) -> usize;
-    /// Most evaluations one generation of `np` rows spends (used to stay
-    /// within an evaluation budget). Default `np`.
-    fn evaluations_per_generation(&self, np: usize) -> usize {
-        np
-    }
-}
-
-/// Lets a generic objective be passed on as `&mut dyn PopulationObjective`.
-struct Forward<'a, O: ?Sized>(&'a mut O);
-
-impl<O: PopulationObjective + ?Sized> PopulationObjective for Forward<'_, O> {
-    #[inline]
-    fn evaluate(&mut self, row: usize, genome: &[f64]) -> f64 {
-        self.0.evaluate(row, genome)
-    }
-    fn evaluate_rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
-        self.0.evaluate_rows(genomes, d, out)
-    }
-}
-
-impl<T: Evolve> PopulationSearch for T {
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        Evolve::population_size(self)
-    }
-    fn check_np(&self, np: usize, field: &str) -> Result<()> {
-        Evolve::check_np(self, np, field)
-    }
-    fn search<O: PopulationObjective + ?Sized>(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchResult<()>> {
-        let mut state = self.start(pop);
-        let mut obj = Forward(obj);
-        let cost = self.evaluations_per_generation(pop.np);
-        let ran = run_generations(pop, limits, cost, trace, |pop| {
-            Spent::evaluations(self.evolve(&mut state, pop, &mut obj, rng))
-        });
-        Ok(ran.result(()))
-    }
-}
 
 /// One particle's genome under a single-solution move (see
 /// [`per_particle`]): the current point `x` with its objective, the
