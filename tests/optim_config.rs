@@ -410,3 +410,30 @@ fn field_paths_do_not_depend_on_key_order_and_nan_is_named() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn an_unknown_type_names_the_registered_tags_and_asks_for_the_crate() {
+    use metapf::optim::config::from_toml_str;
+    for (toml, field) in [
+        ("type = \"rrhc\"", "type"),
+        (
+            "type = \"de\"\nstrategy = { type = \"rand-to-nowhere/1\" }",
+            "strategy",
+        ),
+    ] {
+        let e = from_toml_str(toml).unwrap_err();
+        let Error::InvalidConfig { field: f, reason } = &e else {
+            panic!("{toml}: {e}");
+        };
+        assert!(f.starts_with(field), "{toml}: field {f}");
+        assert!(reason.contains("unknown variant"), "{reason}");
+        // the registry's own tags are listed ...
+        let known = if field == "type" { "`mde`" } else { "`best/1`" };
+        assert!(reason.contains(known), "{reason}");
+        // ... and the likely cause named
+        assert!(
+            reason.contains("must be linked into this binary"),
+            "{reason}"
+        );
+    }
+}

@@ -64,10 +64,25 @@ fn from_value(value: toml::Value) -> Result<Box<dyn WeightOptimizer>> {
             // toml appends the keys (`in `np``) on lines of their own: the
             // path above says that, so the first line is kept
             let message = e.into_inner().message().to_string();
-            Error::config(field, message.lines().next().unwrap_or_default())
+            let first = message.lines().next().unwrap_or_default();
+            Error::config(field, unknown_type_hint(first))
         })?;
     opt.validate()?;
     Ok(opt)
+}
+
+/// An unknown `type` tag: the registry names the tags it knows; add that
+/// a tag defined in another crate is registered only when that crate is
+/// linked into the binary.
+fn unknown_type_hint(message: &str) -> String {
+    if message.starts_with("unknown variant") {
+        format!(
+            "{message}; if the type is defined in another crate, that crate must be linked into \
+             this binary: depend on it and name it once, e.g. `use my_optimizers as _;`"
+        )
+    } else {
+        message.to_string()
+    }
 }
 
 /// Moves every table's `type` key to the front. The typetag registry reads

@@ -126,6 +126,12 @@ pub trait Engine: Sync {
         }
         Ok(())
     }
+    /// Checks the engine's own parameters (not `NP`, see
+    /// [`Engine::check_np`]); an error names the parameter. `Ok` by
+    /// default.
+    fn validate(&self) -> Result<()> {
+        Ok(())
+    }
     /// Most evaluations one generation of `np` rows spends (used to stay
     /// within an evaluation budget). Default `np`.
     fn evaluations_per_generation(&self, np: usize) -> usize {

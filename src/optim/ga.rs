@@ -14,17 +14,14 @@
 //! per generation, all counted).
 
 use crate::error::{Error, Result};
+use crate::optim::WeightUpdate;
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
-use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::scope::Scope;
 use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
-use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
-};
 use crate::rng::Rng;
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 
 /// The crossover operator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -124,16 +121,6 @@ impl Default for GaConfig {
     }
 }
 
-impl PopulationOptimizer for GaConfig {
-    type Engine = Self;
-    fn engine(&self) -> Cow<'_, Self> {
-        Cow::Borrowed(self)
-    }
-    fn settings(&self) -> RunSettings {
-        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
-    }
-}
-
 #[inline]
 fn tournament(fit: &[f64], size: usize, rng: &mut Rng) -> usize {
     let mut w = rng.random_range(0..fit.len());
@@ -179,6 +166,50 @@ impl Engine for GaConfig {
                     self.elitism
                 ),
             ));
+        }
+        Ok(())
+    }
+    fn validate(&self) -> Result<()> {
+        if self.tournament == 0 {
+            return Err(Error::config(
+                "tournament",
+                "tournament size must be at least 1, got 0",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.crossover_rate) {
+            return Err(Error::config(
+                "crossover_rate",
+                format!("must be in [0, 1], got {}", self.crossover_rate),
+            ));
+        }
+        if let Some(p) = self.mutation_rate
+            && !(0.0..=1.0).contains(&p)
+        {
+            return Err(Error::config(
+                "mutation_rate",
+                format!("must be in [0, 1], got {p}"),
+            ));
+        }
+        if !(self.mutation_sd.is_finite() && self.mutation_sd >= 0.0) {
+            return Err(Error::config(
+                "mutation_sd",
+                format!("must be finite and >= 0, got {}", self.mutation_sd),
+            ));
+        }
+        match self.crossover {
+            Crossover::Blx { alpha } if !(alpha.is_finite() && alpha >= 0.0) => {
+                return Err(Error::config(
+                    "crossover.alpha",
+                    format!("must be finite and >= 0, got {alpha}"),
+                ));
+            }
+            Crossover::Sbx { eta } if !(eta.is_finite() && eta > 0.0) => {
+                return Err(Error::config(
+                    "crossover.eta",
+                    format!("must be finite and > 0, got {eta}"),
+                ));
+            }
+            _ => {}
         }
         Ok(())
     }
@@ -248,65 +279,4 @@ impl Engine for GaConfig {
     fn finish(&self, _: Breeding, _: &SearchStats) {}
 }
 
-#[typetag::serde(name = "ga")]
-impl WeightOptimizer for GaConfig {
-    fn name(&self) -> String {
-        "GA".into()
-    }
-    fn validate(&self) -> Result<()> {
-        self.settings().validate()?;
-        if self.tournament == 0 {
-            return Err(Error::config(
-                "tournament",
-                "tournament size must be at least 1, got 0",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.crossover_rate) {
-            return Err(Error::config(
-                "crossover_rate",
-                format!("must be in [0, 1], got {}", self.crossover_rate),
-            ));
-        }
-        if let Some(p) = self.mutation_rate
-            && !(0.0..=1.0).contains(&p)
-        {
-            return Err(Error::config(
-                "mutation_rate",
-                format!("must be in [0, 1], got {p}"),
-            ));
-        }
-        if !(self.mutation_sd.is_finite() && self.mutation_sd >= 0.0) {
-            return Err(Error::config(
-                "mutation_sd",
-                format!("must be finite and >= 0, got {}", self.mutation_sd),
-            ));
-        }
-        match self.crossover {
-            Crossover::Blx { alpha } if !(alpha.is_finite() && alpha >= 0.0) => {
-                return Err(Error::config(
-                    "crossover.alpha",
-                    format!("must be finite and >= 0, got {alpha}"),
-                ));
-            }
-            Crossover::Sbx { eta } if !(eta.is_finite() && eta > 0.0) => {
-                return Err(Error::config(
-                    "crossover.eta",
-                    format!("must be finite and > 0, got {eta}"),
-                ));
-            }
-            _ => {}
-        }
-        self.check_np(self.np, "np")
-    }
-    fn optimize(
-        &mut self,
-        problem: &dyn GenomeProblem,
-        pop: Population<'_>,
-        ctx: StepContext,
-    ) -> Result<OptimReport> {
-        Ok(self.run_step(problem, pop, ctx)?.0)
-    }
-    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
-        Some(self)
-    }
-}
+crate::population_optimizer!(GaConfig, "ga", "GA");

@@ -210,12 +210,13 @@ impl WeightUpdate {
 /// and sets the new weights.
 ///
 /// Object-safe and `#[typetag::serde]`: a config file names an optimiser by
-/// its `type` tag and the filter holds a `Box<dyn WeightOptimizer>`.
+/// its `type` tag and the filter holds a `Box<dyn WeightOptimizer>`. An
+/// implementation is `Clone` (boxes are cloned through `dyn_clone`).
 /// Implementations keep their configuration in serialised fields and any
 /// state carried across filter steps in `#[serde(skip)]` fields, cleared by
 /// [`WeightOptimizer::reset`].
 #[typetag::serde(tag = "type")]
-pub trait WeightOptimizer: CloneOptimizer + Send + Sync + std::fmt::Debug {
+pub trait WeightOptimizer: dyn_clone::DynClone + Send + Sync + std::fmt::Debug {
     /// A short display name (e.g. `DE/rand/1`).
     fn name(&self) -> String;
     /// Checks the configuration; every error names its field.
@@ -236,22 +237,13 @@ pub trait WeightOptimizer: CloneOptimizer + Send + Sync + std::fmt::Debug {
     }
 }
 
-/// Boxed copies of a [`WeightOptimizer`] (configuration and state);
-/// implemented for every `Clone` optimiser, so an optimiser never writes it.
-pub trait CloneOptimizer {
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn WeightOptimizer>;
-}
+dyn_clone::clone_trait_object!(WeightOptimizer);
 
-impl<T: WeightOptimizer + Clone + 'static> CloneOptimizer for T {
-    fn clone_box(&self) -> Box<dyn WeightOptimizer> {
-        Box::new(self.clone())
-    }
-}
-
-impl Clone for Box<dyn WeightOptimizer> {
-    fn clone(&self) -> Self {
-        self.as_ref().clone_box()
+impl<'a> dyn WeightOptimizer + 'a {
+    /// A boxed copy (configuration and state); what `Clone` on a
+    /// `Box<dyn WeightOptimizer>` does.
+    pub fn clone_box(&self) -> Box<dyn WeightOptimizer + 'a> {
+        dyn_clone::clone_box(self)
     }
 }
 

@@ -15,16 +15,13 @@
 //! particle-set scope gives particle `i` its `p_i`.
 
 use crate::error::{Error, Result};
+use crate::optim::WeightUpdate;
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
-use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::scope::Scope;
 use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
-use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
-};
 use crate::rng::Rng;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 
 /// PSO configuration. Defaults: `NP = 10`, `G_max = 1000`, Clerc–Kennedy
 /// constriction values `w = 0.7298`, `c1 = c2 = 1.49618`, velocity clamp
@@ -69,16 +66,6 @@ impl Default for PsoConfig {
     }
 }
 
-impl PopulationOptimizer for PsoConfig {
-    type Engine = Self;
-    fn engine(&self) -> Cow<'_, Self> {
-        Cow::Borrowed(self)
-    }
-    fn settings(&self) -> RunSettings {
-        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
-    }
-}
-
 fn nonneg(field: &str, v: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
@@ -114,6 +101,21 @@ impl Engine for PsoConfig {
         } else {
             Ok(())
         }
+    }
+    fn validate(&self) -> Result<()> {
+        nonneg("inertia", self.inertia)?;
+        nonneg("cognitive", self.cognitive)?;
+        nonneg("social", self.social)?;
+        if !(self.velocity_clamp > 0.0 && self.velocity_clamp <= 1.0) {
+            return Err(Error::config(
+                "velocity_clamp",
+                format!(
+                    "must be a fraction of the box width in (0, 1], got {}",
+                    self.velocity_clamp
+                ),
+            ));
+        }
+        Ok(())
     }
     fn start(&self, pop: &SearchPopulation) -> Result<Swarm> {
         Ok(Swarm {
@@ -164,37 +166,4 @@ impl Engine for PsoConfig {
     fn finish(&self, _: Swarm, _: &SearchStats) {}
 }
 
-#[typetag::serde(name = "pso")]
-impl WeightOptimizer for PsoConfig {
-    fn name(&self) -> String {
-        "PSO".into()
-    }
-    fn validate(&self) -> Result<()> {
-        self.settings().validate()?;
-        self.check_np(self.np, "np")?;
-        nonneg("inertia", self.inertia)?;
-        nonneg("cognitive", self.cognitive)?;
-        nonneg("social", self.social)?;
-        if !(self.velocity_clamp > 0.0 && self.velocity_clamp <= 1.0) {
-            return Err(Error::config(
-                "velocity_clamp",
-                format!(
-                    "must be a fraction of the box width in (0, 1], got {}",
-                    self.velocity_clamp
-                ),
-            ));
-        }
-        Ok(())
-    }
-    fn optimize(
-        &mut self,
-        problem: &dyn GenomeProblem,
-        pop: Population<'_>,
-        ctx: StepContext,
-    ) -> Result<OptimReport> {
-        Ok(self.run_step(problem, pop, ctx)?.0)
-    }
-    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
-        Some(self)
-    }
-}
+crate::population_optimizer!(PsoConfig, "pso", "PSO");

@@ -118,6 +118,15 @@ pub trait PopulationOptimizer: WeightOptimizer {
     ) -> (Option<String>, Option<usize>) {
         (None, None)
     }
+    /// Checks the whole configuration: the settings
+    /// ([`RunSettings::validate`]), the engine's own parameters
+    /// ([`Engine::validate`]) and its `NP` ([`Engine::check_np`]).
+    fn check(&self) -> Result<()> {
+        self.settings().validate()?;
+        let engine = self.engine();
+        engine.validate()?;
+        engine.check_np(engine.population_size(), "np")
+    }
     /// One filter step: [`run_scoped`] with the step engine and the
     /// settings; the engine's extras come back one per population.
     fn run_step(
@@ -285,4 +294,56 @@ fn with_particle(e: Error, i: usize) -> Error {
         }
         other => other,
     }
+}
+
+/// Makes a configuration that is its own [`Engine`] a filter stage:
+/// `population_optimizer!(Type, "tag", "display name")` writes its
+/// [`PopulationOptimizer`] impl (the engine is the configuration; the
+/// settings are its fields `scope`, `g_max`, `early_stop` and
+/// `weight_update`) and its `#[typetag::serde(name = "tag")]`
+/// [`WeightOptimizer`] impl (validation by
+/// [`PopulationOptimizer::check`], the filter step by
+/// [`PopulationOptimizer::run_step`], and [`super::minimize`]). PSO and GA
+/// are written this way; so is a user's population method (the macro
+/// needs `typetag` and `serde` in scope, as `metapf::optim::prelude::*`
+/// brings them).
+#[macro_export]
+macro_rules! population_optimizer {
+    ($ty:ty, $tag:literal, $name:literal) => {
+        impl $crate::optim::PopulationOptimizer for $ty {
+            type Engine = Self;
+            fn engine(&self) -> ::std::borrow::Cow<'_, Self> {
+                ::std::borrow::Cow::Borrowed(self)
+            }
+            fn settings(&self) -> $crate::optim::RunSettings {
+                $crate::optim::RunSettings::new(
+                    self.scope,
+                    self.g_max,
+                    self.early_stop,
+                    self.weight_update,
+                )
+            }
+        }
+
+        #[typetag::serde(name = $tag)]
+        impl $crate::optim::WeightOptimizer for $ty {
+            fn name(&self) -> ::std::string::String {
+                $name.into()
+            }
+            fn validate(&self) -> $crate::Result<()> {
+                $crate::optim::PopulationOptimizer::check(self)
+            }
+            fn optimize(
+                &mut self,
+                problem: &dyn $crate::optim::GenomeProblem,
+                pop: $crate::optim::Population<'_>,
+                ctx: $crate::optim::StepContext,
+            ) -> $crate::Result<$crate::optim::OptimReport> {
+                Ok($crate::optim::PopulationOptimizer::run_step(self, problem, pop, ctx)?.0)
+            }
+            fn as_minimizer(&self) -> ::std::option::Option<&dyn $crate::optim::Minimizer> {
+                Some(self)
+            }
+        }
+    };
 }

@@ -22,13 +22,7 @@ pub struct Annealing {
 impl Default for Annealing {
     fn default() -> Self {
         let weight_update = WeightUpdate::Fitness;
-        Self {
-            steps: 30,
-            step: 0.1,
-            t0: 1.0,
-            cooling: 0.9,
-            weight_update,
-        }
+        Self { steps: 30, step: 0.1, t0: 1.0, cooling: 0.9, weight_update }
     }
 }
 
@@ -47,18 +41,11 @@ impl WeightOptimizer for Annealing {
             _ => Ok(()),
         }
     }
-    fn optimize(
-        &mut self,
-        p: &dyn GenomeProblem,
-        pop: Population<'_>,
-        ctx: StepContext,
-    ) -> Result<OptimReport> {
+    fn optimize(&mut self, p: &dyn GenomeProblem, pop: Population, ctx: StepContext) -> Result<OptimReport> {
         per_particle(p, pop, ctx, self.weight_update, |w| {
             let mut t = self.t0;
             for _ in 0..self.steps {
-                let f = w.propose(|_, x, width, rng| {
-                    x + self.step * width * (2.0 * rng.random::<f64>() - 1.0)
-                });
+                let f = w.propose(|_, x, width, r| x + self.step * width * (2.0 * r.random::<f64>() - 1.0));
                 if f <= w.fx() || w.rng.random::<f64>() < (-(f - w.fx()) / t).exp() {
                     w.accept();
                 }

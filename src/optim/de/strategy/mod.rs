@@ -113,10 +113,10 @@ pub fn tag(strategy: &dyn MutationStrategy) -> String {
 /// One mutation strategy: how the mutant vector `v_{i,G+1}` is formed.
 ///
 /// Object-safe and `#[typetag::serde]` (tag `type`): a config names a
-/// strategy as `strategy = { type = "best/1" }`. `Clone` comes with any
-/// `Clone` implementation (see [`CloneStrategy`]).
+/// strategy as `strategy = { type = "best/1" }`. An implementation is
+/// `Clone` (boxes are cloned through `dyn_clone`).
 #[typetag::serde(tag = "type")]
-pub trait MutationStrategy: CloneStrategy + Send + Sync + std::fmt::Debug {
+pub trait MutationStrategy: dyn_clone::DynClone + Send + Sync + std::fmt::Debug {
     /// Display name, e.g. `DE/rand/1`.
     fn name(&self) -> String;
     /// How many distinct random vectors the strategy uses (any number
@@ -186,24 +186,7 @@ impl Builtin {
     }
 }
 
-/// Boxed copies of a [`MutationStrategy`]; implemented for every `Clone`
-/// strategy, so a strategy never writes it.
-pub trait CloneStrategy {
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn MutationStrategy>;
-}
-
-impl<T: MutationStrategy + Clone + 'static> CloneStrategy for T {
-    fn clone_box(&self) -> Box<dyn MutationStrategy> {
-        Box::new(self.clone())
-    }
-}
-
-impl Clone for Box<dyn MutationStrategy> {
-    fn clone(&self) -> Self {
-        self.as_ref().clone_box()
-    }
-}
+dyn_clone::clone_trait_object!(MutationStrategy);
 
 #[cfg(test)]
 mod tests;
