@@ -8,8 +8,10 @@
 
 mod genome;
 mod propose;
+pub(crate) mod settings;
 
 pub use crate::observe::{History, Observer, StepReport};
+pub use settings::FilterSettings;
 
 use crate::error::{Error, Result};
 use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
@@ -39,12 +41,10 @@ use propose::StepInput;
 pub struct FilterBuilder<M: StateModel, P = Bootstrap> {
     model: M,
     proposal: P,
-    n: usize,
-    seed: u64,
-    ess_threshold: f64,
-    resampler: ResamplerKind,
-    stage: Option<GenomeStage<M>>,
-    box_sigmas: f64,
+    settings: FilterSettings,
+    /// How the optimiser of `settings` meets the model (set by
+    /// [`FilterBuilder::optimizer`], where the model is a [`GenomeModel`]).
+    stage: Option<fn(Box<dyn WeightOptimizer>) -> GenomeStage<M>>,
 }
 
 impl<M: StateModel> FilterBuilder<M, Bootstrap> {
@@ -54,12 +54,8 @@ impl<M: StateModel> FilterBuilder<M, Bootstrap> {
         Self {
             model,
             proposal: Bootstrap,
-            n: 1000,
-            seed: 0,
-            ess_threshold: 0.75,
-            resampler: ResamplerKind::Systematic,
+            settings: FilterSettings::new(1000),
             stage: None,
-            box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
         }
     }
 }
@@ -67,23 +63,23 @@ impl<M: StateModel> FilterBuilder<M, Bootstrap> {
 impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
     /// Number of particles (≥ 1).
     pub fn particles(mut self, n: usize) -> Self {
-        self.n = n;
+        self.settings.particles = n;
         self
     }
     /// Seed of the filter's random streams.
     pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
+        self.settings.seed = seed;
         self
     }
     /// Resample when ESS < `fraction`·N; `fraction` in [0, 1] (0: never,
     /// 1: every step).
     pub fn ess_threshold(mut self, fraction: f64) -> Self {
-        self.ess_threshold = fraction;
+        self.settings.ess_threshold = fraction;
         self
     }
     /// The resampler.
     pub fn resampler(mut self, kind: ResamplerKind) -> Self {
-        self.resampler = kind;
+        self.settings.resampler = kind;
         self
     }
     /// Replaces the proposal.
@@ -91,12 +87,8 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
         FilterBuilder {
             model: self.model,
             proposal,
-            n: self.n,
-            seed: self.seed,
-            ess_threshold: self.ess_threshold,
-            resampler: self.resampler,
+            settings: self.settings,
             stage: self.stage,
-            box_sigmas: self.box_sigmas,
         }
     }
 
@@ -104,40 +96,43 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
     /// proposed genome ± `k` population standard deviations per dimension
     /// (eqs. 9 and 16); default 3 ([`crate::optim::DEFAULT_BOX_SIGMAS`]).
     pub fn box_sigmas(mut self, k: f64) -> Self {
-        self.box_sigmas = k;
+        self.settings.box_sigmas = k;
         self
     }
 
-    /// Validates and builds the filter.
-    pub fn build(mut self) -> Result<ParticleFilter<M, P>> {
-        if self.n == 0 {
-            return Err(Error::config(
-                "particles",
-                "need at least 1 particle, got 0",
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.ess_threshold) {
-            return Err(Error::config(
-                "ess_threshold",
-                format!(
-                    "must be a fraction of N in [0, 1], got {}",
-                    self.ess_threshold
-                ),
-            ));
-        }
-        crate::optim::validate_box_sigmas("box_sigmas", self.box_sigmas)?;
-        if let Some(stage) = &mut self.stage {
-            stage.optimizer.validate()?;
-            stage.box_sigmas = self.box_sigmas;
-        }
+    /// Validates and builds the filter ([`FilterSettings::validate`]).
+    pub fn build(self) -> Result<ParticleFilter<M, P>> {
+        self.settings.validate()?;
+        let FilterSettings {
+            particles,
+            seed,
+            ess_threshold,
+            resampler,
+            box_sigmas,
+            optimizer,
+        } = self.settings;
+        let stage = match (optimizer, self.stage) {
+            (Some(o), Some(make)) => {
+                let mut stage = make(o);
+                stage.box_sigmas = box_sigmas;
+                Some(stage)
+            }
+            (None, _) => None,
+            (Some(_), None) => {
+                return Err(Error::config(
+                    "optimizer",
+                    "the model exposes no genome: an optimiser stage needs a GenomeModel",
+                ));
+            }
+        };
         Ok(ParticleFilter {
             model: self.model,
             proposal: self.proposal,
-            n: self.n,
-            seed: self.seed,
-            ess_threshold: self.ess_threshold,
-            resampler: self.resampler,
-            stage: self.stage,
+            n: particles,
+            seed,
+            ess_threshold,
+            resampler,
+            stage,
             particles: None,
             t: 0,
             log_likelihood: 0.0,
@@ -155,7 +150,17 @@ impl<M: GenomeModel, P: Proposal<M>> FilterBuilder<M, P> {
     /// Adds an optimiser stage between proposal and update; the model
     /// exposes its genome through [`GenomeModel`].
     pub fn optimizer(mut self, optimizer: Box<dyn WeightOptimizer>) -> Self {
-        self.stage = Some(GenomeStage::new(optimizer));
+        self.settings.optimizer = Some(optimizer);
+        self.stage = Some(GenomeStage::new);
+        self
+    }
+
+    /// Replaces every shared setting by `settings`' (particles, seed,
+    /// resampling, box, optimiser): the same [`FilterSettings`] sets up
+    /// FastSLAM ([`crate::slam::fastslam::FastSlamBuilder::settings`]).
+    pub fn settings(mut self, settings: FilterSettings) -> Self {
+        self.stage = settings.optimizer.as_ref().map(|_| GenomeStage::new as _);
+        self.settings = settings;
         self
     }
 }

@@ -7,6 +7,7 @@ use super::association::Association;
 use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 use super::store::StoreKind;
 use crate::error::{Error, Result};
+use crate::filter::FilterSettings;
 use crate::optim::WeightOptimizer;
 use crate::resample::ResamplerKind;
 use serde::{Deserialize, Serialize};
@@ -137,26 +138,39 @@ impl SlamConfig {
     /// assert!(bad.validate().unwrap_err().to_string().contains("particles"));
     /// ```
     pub fn validate(&self) -> Result<()> {
-        if self.particles == 0 {
-            return Err(Error::config(
-                "particles",
-                "need at least one particle, got 0",
-            ));
+        crate::filter::settings::validate(
+            self.particles,
+            self.ess_threshold,
+            self.box_sigmas,
+            self.optimizer.as_deref(),
+        )?;
+        self.association.validate()
+    }
+
+    /// The settings every particle filter shares, as a [`FilterSettings`].
+    pub fn filter_settings(&self) -> FilterSettings {
+        FilterSettings {
+            particles: self.particles,
+            seed: self.seed,
+            ess_threshold: self.ess_threshold,
+            resampler: self.resampler,
+            box_sigmas: self.box_sigmas,
+            optimizer: self.optimizer.clone(),
         }
-        if !(0.0..=1.0).contains(&self.ess_threshold) {
-            return Err(Error::config(
-                "ess_threshold",
-                format!(
-                    "a fraction of the particle count in [0, 1], got {}",
-                    self.ess_threshold
-                ),
-            ));
-        }
-        self.association.validate()?;
-        crate::optim::validate_box_sigmas("box_sigmas", self.box_sigmas)?;
-        if let Some(o) = &self.optimizer {
-            o.validate()?;
-        }
-        Ok(())
+    }
+
+    /// Replaces the shared settings by `settings`' (the fields of a
+    /// [`FilterSettings`] are fields of this config too).
+    pub fn set_filter_settings(&mut self, settings: FilterSettings) {
+        let FilterSettings {
+            particles,
+            seed,
+            ess_threshold,
+            resampler,
+            box_sigmas,
+            optimizer,
+        } = settings;
+        (self.particles, self.seed, self.ess_threshold) = (particles, seed, ess_threshold);
+        (self.resampler, self.box_sigmas, self.optimizer) = (resampler, box_sigmas, optimizer);
     }
 }

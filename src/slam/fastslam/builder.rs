@@ -4,6 +4,7 @@
 
 use super::FastSlam;
 use crate::error::Result;
+use crate::filter::FilterSettings;
 use crate::optim::WeightOptimizer;
 use crate::resample::ResamplerKind;
 use crate::slam::association::Association;
@@ -97,6 +98,13 @@ impl<'a> FastSlamBuilder<'a> {
     /// deviations (eqs. 9 and 16); default 3.
     pub fn box_sigmas(mut self, k: f64) -> Self {
         self.config.box_sigmas = k;
+        self
+    }
+    /// Replaces every shared setting by `settings`' (particles, seed,
+    /// resampling, box, optimiser): the same [`FilterSettings`] that sets
+    /// up the generic filter ([`crate::filter::FilterBuilder::settings`]).
+    pub fn settings(mut self, settings: FilterSettings) -> Self {
+        self.config.set_filter_settings(settings);
         self
     }
     /// Data association.
