@@ -1,4 +1,4 @@
-//! The floors (DESIGN.md, "Floors") in the report: which table cells are a
+//! The floors (`docs/design.md`, "Floors") in the report: which table cells are a
 //! floor, the RMSE as `sqrt(mean MSE)`, and the verdict — which algorithm
 //! wins (paired CI) and where the paper's numbers lie against each floor, in
 //! standard errors of the floor's mean.

@@ -1,4 +1,4 @@
-//! The readings of the paper that FastSLAM itself decides (`DESIGN.md`,
+//! The readings of the paper that FastSLAM itself decides (`docs/design.md`,
 //! "Readings of the paper"): each a [`crate::slam::config::SlamConfig`] field
 //! whose default is the reading the reproduction chose. The optimiser's own
 //! readings (generations, early stop, population scope, weight rule) live in

@@ -1,6 +1,6 @@
 //! The full-SLAM batch smoother: the maximum a posteriori estimate of the
-//! whole path and map from all the data (DESIGN.md, "Floors": the hindsight
-//! floor). Known data association.
+//! whole path and map from all the data (`docs/design.md`, "Floors": the
+//! hindsight floor). Known data association.
 //!
 //! Unknowns: one pose per scan that measured something (the initial pose is
 //! known, which fixes the gauge) and every landmark. Factors:

@@ -5,8 +5,9 @@
 //! consecutive control steps would have no inverse. The smoother therefore
 //! keeps one pose per scan and composes the `n` control steps between two
 //! scans into one relative motion, linearised in the control noise at the
-//! measured controls (the FastSLAM predict of DESIGN.md, run from the zero
-//! pose in the frame of the segment's first pose):
+//! measured controls (the FastSLAM 2.0 predict of `docs/design.md`, "FastSLAM
+//! 2.0, step by step", run from the zero pose in the frame of the segment's
+//! first pose):
 //!
 //! `Δ = f(…f(0, ũ₁)…, ũₙ)`, `Σ ← Gv Σ Gvᵀ + Gu Q Guᵀ` from `Σ = 0`.
 //!
