@@ -25,6 +25,19 @@ fn presets_pass_the_kit() {
         &[("type = \"pso\"\nvelocity_clamp = 2.0", "velocity_clamp")],
     );
     check_optimizer(&presets::ga(), &[("type = \"ga\"\nnp = 1", "np")]);
+    // PSO and GA over the particle set: row i in particle i's box
+    let pso = metapf::optim::pso::PsoConfig {
+        scope: Scope::ParticleSet,
+        g_max: 30,
+        ..presets::pso()
+    };
+    check_optimizer(&pso, &[]);
+    let ga = metapf::optim::ga::GaConfig {
+        scope: Scope::ParticleSet,
+        g_max: 30,
+        ..presets::ga()
+    };
+    check_optimizer(&ga, &[]);
 }
 
 #[test]

@@ -521,6 +521,10 @@ fn the_builtins_pass_under_their_documented_rule_and_pso_is_told_from_eq16() {
     // DE-MC has no box: checked as a bounded move it leaves the box
     let msg = kit(&presets::de_mc(), &eq16).unwrap_err();
     assert!(msg.contains("outside their particle's box"), "{msg}");
-    // the documented entry point is the same as the default options
+    // the documented entry point is the same as the default options; the
+    // paper's DE at its full G_max = 1000 (long enough to converge onto the
+    // bounds where the optima lie outside the box) passes too
     check_optimizer(&de, &[]);
+    check_optimizer(&presets::de_fastslam(), &[]);
+    check_optimizer(&presets::mde_fastslam2(), &[]);
 }

@@ -299,7 +299,7 @@ struct GaCounts {
 fn ga_generation(
     cfg: &GaConfig,
     genomes: &mut Vec<f64>,
-    fitness: &mut Vec<f64>,
+    fitness: &mut [f64],
     rng: &mut Rng,
     counts: &mut GaCounts,
 ) {

@@ -7,7 +7,9 @@
 //!   through typetag) unchanged, and the copy behaves the same;
 //! - the same seed gives bit-identical genomes, weights, report and
 //!   evaluated genomes, on 1 and on 3 rayon threads alike;
-//! - the report's `evaluations` equals the objective calls actually made;
+//! - the report's `evaluations` equals the objective calls actually made
+//!   (or exceeds them when generations were skipped by an exact exit,
+//!   which counts the evaluations they would have spent);
 //! - **every evaluated genome** (each objective call is recorded with its
 //!   particle) lies inside that particle's box, an angle relative to its
 //!   box centre and stored in (-π, π]; an angle outside (-π, π] is named
@@ -401,11 +403,17 @@ pub fn check_optimizer_with(opt: &dyn WeightOptimizer, options: &KitOptions<'_>)
         "{name}: 1 and 3 threads gave different results"
     );
     // evaluation count honest
+    // (generations skipped by an exact exit count the evaluations they
+    // would have spent: then the calls can only be fewer)
+    let honest = if a.report.skipped_generations == 0 {
+        a.report.evaluations == a.calls
+    } else {
+        a.report.evaluations >= a.calls
+    };
     assert!(
-        a.report.evaluations == a.calls,
+        honest,
         "{name}: wrong evaluation count: the report says {} evaluations, the objective was called {} times",
-        a.report.evaluations,
-        a.calls
+        a.report.evaluations, a.calls
     );
     if let Some(fault) = evaluated_genome_faults(&problem, &a.evaluations, rule) {
         panic!("{name}: {fault}");
@@ -602,18 +610,16 @@ fn evaluated_genome_faults(
             );
         }
     }
-    for j in 0..D {
-        if unwrapped[j].count > 0 {
-            if !msg.is_empty() {
-                msg.push('\n');
-            }
-            let _ = write!(
-                msg,
-                "{}; {} of {total} evaluations had gene {j} unwrapped; an angle is stored wrapped to (-π, π] (`store_gene`)",
-                unwrapped[j].first.as_deref().unwrap_or_default(),
-                unwrapped[j].count
-            );
+    for (j, u) in unwrapped.iter().enumerate().filter(|(_, u)| u.count > 0) {
+        if !msg.is_empty() {
+            msg.push('\n');
         }
+        let _ = write!(
+            msg,
+            "{}; {} of {total} evaluations had gene {j} unwrapped; an angle is stored wrapped to (-π, π] (`store_gene`)",
+            u.first.as_deref().unwrap_or_default(),
+            u.count
+        );
     }
     let hit: Vec<usize> = (0..D).filter(|&j| clamped[j].count > 0).collect();
     if msg.is_empty() && !hit.is_empty() {
