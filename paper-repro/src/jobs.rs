@@ -128,6 +128,17 @@ pub fn place(
         if placed[i].is_some() {
             return Err(Error::input(what, format!("{job} appears twice")));
         }
+        let j = &jobs[i];
+        if (r.data_seed, r.filter_seed) != (j.data_seed, j.filter_seed) {
+            return Err(Error::input(
+                what,
+                format!(
+                    "{job} has data seed {} and filter seed {}, this experiment's are {} and {}: \
+                     a record of another experiment (another seed?)",
+                    r.data_seed, r.filter_seed, j.data_seed, j.filter_seed
+                ),
+            ));
+        }
         placed[i] = Some(line);
     }
     Ok(placed)

@@ -3,6 +3,12 @@
 //! `series.jsonl`), to `journal-runs.jsonl` / `journal-series.jsonl` in the
 //! staging directory, in the order the jobs finish.
 //!
+//! Each journal line is `<experiment SHA-256> <JSON>`: the
+//! [`crate::manifest::Identity::experiment_sha256`] of the run that wrote
+//! it, a space, and the line as it will be in the final file. A line of
+//! another experiment (journal files copied between staging directories,
+//! say) is refused by [`Journal::open`], naming file and line.
+//!
 //! Each line goes out in one `write` on a file opened for appending and is
 //! synced to the disk before the next job's line (the series line first, so
 //! a job whose record is on disk has its series too). A process killed at
@@ -29,6 +35,7 @@ pub const SERIES: &str = "journal-series.jsonl";
 pub struct Journal {
     runs: (File, PathBuf),
     series: (File, PathBuf),
+    experiment: String,
 }
 
 /// The whole lines found in a journal, each value with its line's text.
@@ -41,15 +48,20 @@ pub struct Recovered {
 }
 
 impl Journal {
-    /// Opens (creating if absent) the journal in `dir`, cuts a torn last
-    /// line off each file, and returns the journal with what it holds. A
-    /// whole line that does not parse is an error naming file and line (that
-    /// is damage, not an interruption).
-    pub fn open(dir: &Path) -> Result<(Journal, Recovered)> {
-        let (runs, records) = open_one::<RunRecord>(&dir.join(RUNS))?;
-        let (series, series_lines) = open_one::<Series>(&dir.join(SERIES))?;
+    /// Opens (creating if absent) the journal in `dir` of the experiment
+    /// whose `experiment_sha256` is `experiment`, cuts a torn last line off
+    /// each file, and returns the journal with what it holds. A whole line
+    /// that does not parse, or that another experiment wrote, is an error
+    /// naming file and line (that is damage, not an interruption).
+    pub fn open(dir: &Path, experiment: &str) -> Result<(Journal, Recovered)> {
+        let (runs, records) = open_one::<RunRecord>(&dir.join(RUNS), experiment)?;
+        let (series, series_lines) = open_one::<Series>(&dir.join(SERIES), experiment)?;
         Ok((
-            Journal { runs, series },
+            Journal {
+                runs,
+                series,
+                experiment: experiment.to_string(),
+            },
             Recovered {
                 records,
                 series: series_lines,
@@ -61,16 +73,20 @@ impl Journal {
     /// line, each synced to the disk.
     pub fn append(&mut self, record: &RunRecord, series: Option<&Series>) -> Result<()> {
         if let Some(s) = series {
-            append_line(&mut self.series, s)?;
+            append_line(&mut self.series, &self.experiment, s)?;
         }
-        append_line(&mut self.runs, record)
+        append_line(&mut self.runs, &self.experiment, record)
     }
 }
 
-fn append_line<T: serde::Serialize>(f: &mut (File, PathBuf), item: &T) -> Result<()> {
-    let mut line = serde_json::to_string(item)
+fn append_line<T: serde::Serialize>(
+    f: &mut (File, PathBuf),
+    experiment: &str,
+    item: &T,
+) -> Result<()> {
+    let json = serde_json::to_string(item)
         .map_err(|e| Error::file(f.1.display().to_string(), e.to_string()))?;
-    line.push('\n');
+    let line = format!("{experiment} {json}\n");
     f.0.write_all(line.as_bytes())
         .and_then(|()| f.0.sync_data())
         .map_err(|e| io_err(&f.1, e))
@@ -78,7 +94,7 @@ fn append_line<T: serde::Serialize>(f: &mut (File, PathBuf), item: &T) -> Result
 
 type Opened<T> = ((File, PathBuf), Vec<(T, String)>);
 
-fn open_one<T: DeserializeOwned>(path: &Path) -> Result<Opened<T>> {
+fn open_one<T: DeserializeOwned>(path: &Path, experiment: &str) -> Result<Opened<T>> {
     let text = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
@@ -94,6 +110,24 @@ fn open_one<T: DeserializeOwned>(path: &Path) -> Result<Opened<T>> {
         let bad =
             |why: String| Error::file(path.display().to_string(), format!("line {}: {why}", i + 1));
         let line = std::str::from_utf8(line).map_err(|e| bad(e.to_string()))?;
+        let line = match line.split_once(' ') {
+            Some((tag, json)) if tag == experiment => json,
+            Some((tag, _)) if tag.len() == experiment.len() && !tag.starts_with('{') => {
+                return Err(bad(format!(
+                    "a run of another experiment (experiment SHA-256 {tag}, this run's is \
+                     {experiment}): the journal holds records this run did not write; delete \
+                     the staging directory to start afresh"
+                )));
+            }
+            _ => {
+                return Err(bad(
+                    "no experiment identity (not written by this paper-repro): the journal \
+                     cannot be checked against this run; delete the staging directory to start \
+                     afresh"
+                        .into(),
+                ));
+            }
+        };
         let v = serde_json::from_str(line).map_err(|e| bad(e.to_string()))?;
         items.push((v, line.to_string()));
     }
@@ -111,6 +145,8 @@ fn open_one<T: DeserializeOwned>(path: &Path) -> Result<Opened<T>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const EXP: &str = "e1e1";
 
     fn record(run: usize) -> RunRecord {
         RunRecord {
@@ -146,7 +182,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("paper-repro-journal-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let (mut j, rec) = Journal::open(&dir).unwrap();
+        let (mut j, rec) = Journal::open(&dir, EXP).unwrap();
         assert!(rec.records.is_empty() && rec.series.is_empty());
         j.append(&record(0), None).unwrap();
         j.append(&record(1), None).unwrap();
@@ -158,7 +194,7 @@ mod tests {
         torn.extend_from_slice(&whole[..whole.len() / 4]);
         std::fs::write(&path, &torn).unwrap();
 
-        let (mut j, rec) = Journal::open(&dir).unwrap();
+        let (mut j, rec) = Journal::open(&dir, EXP).unwrap();
         let runs: Vec<usize> = rec.records.iter().map(|(r, _)| r.run).collect();
         assert_eq!(runs, vec![0, 1]);
         // NaN and infinity came back
@@ -167,16 +203,27 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), whole, "torn tail cut off");
         j.append(&record(2), None).unwrap();
         drop(j);
-        let (_, rec) = Journal::open(&dir).unwrap();
+        let (_, rec) = Journal::open(&dir, EXP).unwrap();
         assert_eq!(rec.records.len(), 3);
         assert_eq!(rec.records[2].0.run, 2);
 
         // a damaged whole line is an error naming file and line
         let mut damaged = std::fs::read(&path).unwrap();
-        damaged[3] = b'#';
+        damaged[EXP.len() + 3] = b'#';
         std::fs::write(&path, &damaged).unwrap();
-        let e = Journal::open(&dir).unwrap_err().to_string();
+        let e = Journal::open(&dir, EXP).unwrap_err().to_string();
         assert!(e.contains(RUNS) && e.contains("line 1"), "{e}");
+
+        // a whole line of another experiment is refused, naming it
+        std::fs::remove_file(&path).unwrap();
+        let (mut j, _) = Journal::open(&dir, "f0f0").unwrap();
+        j.append(&record(0), None).unwrap();
+        drop(j);
+        let e = Journal::open(&dir, EXP).unwrap_err().to_string();
+        assert!(
+            e.contains("another experiment") && e.contains("f0f0"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -42,7 +42,7 @@ use jobs::{Job, Shard};
 use journal::Journal;
 use manifest::Identity;
 use metapf::{Error, Result};
-use output::Staging;
+use output::{Kind, Staging, crash_point};
 use progress::Progress;
 use record::{
     Machine, Overrides, RunInfo, RunRecord, Series, read_jsonl, write_json, write_lines, write_text,
@@ -114,15 +114,13 @@ pub fn run(opts: &RunOptions) -> Result<Outcome> {
     };
     let pool = thread_pool(opts.threads)?;
     let identity = Identity::new(
-        exp.source.label(),
-        &exp.toml_text,
-        &exp.overrides,
+        &exp,
         &prepared.map_data,
-        exp.seed,
         opts.shard.map(|s| (s.k, s.n)),
         (all.len(), mine.len()),
     );
-    let staging = Staging::begin(&opts.out, &identity, opts.resume)?;
+    check_inputs_outside(&exp, &opts.out)?;
+    let staging = Staging::begin(&opts.out, &identity, Kind::Run, opts.resume)?;
     let ctx = Staged {
         opts,
         exp: &exp,
@@ -131,6 +129,8 @@ pub fn run(opts: &RunOptions) -> Result<Outcome> {
         mine: &mine,
         pool: &pool,
         dir: &staging.dir,
+        files: &staging.files,
+        experiment: &identity.experiment_sha256,
     };
     match ctx.run() {
         Ok((resumed, elapsed_s)) => Ok(Outcome {
@@ -139,11 +139,53 @@ pub fn run(opts: &RunOptions) -> Result<Outcome> {
             jobs_resumed: resumed,
             elapsed_s,
         }),
-        Err(e) => {
-            staging.abandon();
-            Err(e)
+        Err(e) => Err(staging.fail(e)),
+    }
+}
+
+/// Refuses a config or map file inside `--out` (or its staging
+/// directory): replacing the output would delete it.
+fn check_inputs_outside(exp: &Experiment, out: &Path) -> Result<()> {
+    let out_abs = output::resolve_out(out)?;
+    let staging = output::staging_dir(out)?;
+    let mut inputs: Vec<(&str, PathBuf)> = Vec::new();
+    if let config::ConfigSource::File(p) = &exp.source {
+        inputs.push(("--config", p.clone()));
+    }
+    if let config::MapSource::File(p) = &exp.map {
+        let field = if exp.overrides.map.is_some() {
+            "--map"
+        } else {
+            "map"
+        };
+        inputs.push((field, p.clone()));
+        // a CSV map's waypoint file beside it
+        if let Some(n) = p.file_name().and_then(|n| n.to_str())
+            && let Some(stem) = n.strip_suffix("_landmarks.csv")
+        {
+            inputs.push((field, p.with_file_name(format!("{stem}_waypoints.csv"))));
         }
     }
+    for (field, p) in inputs {
+        let Ok(abs) = std::fs::canonicalize(&p) else {
+            continue;
+        };
+        for dir in [&out_abs, &staging] {
+            if abs.starts_with(dir) {
+                return Err(Error::config(
+                    field,
+                    format!(
+                        "{} is inside --out {} ({}): the output replaces that directory whole, \
+                         so its inputs must live elsewhere; move the file out of it",
+                        p.display(),
+                        out.display(),
+                        dir.display()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The worker pool; `--threads` must be at least 1 and at most
@@ -180,7 +222,12 @@ struct Staged<'a> {
     jobs_total: usize,
     mine: &'a [Job],
     pool: &'a rayon::ThreadPool,
+    /// The staging directory (journal).
     dir: &'a Path,
+    /// Its output files.
+    files: &'a Path,
+    /// The experiment's SHA-256 (every journal line carries it).
+    experiment: &'a str,
 }
 
 impl Staged<'_> {
@@ -188,7 +235,7 @@ impl Staged<'_> {
     /// output file into the staging directory; returns the number of jobs
     /// found done and the elapsed time of this invocation.
     fn run(&self) -> Result<(usize, f64)> {
-        let (journal, recovered) = Journal::open(self.dir)?;
+        let (journal, recovered) = Journal::open(self.dir, self.experiment)?;
         let what = self.dir.join(journal::RUNS).display().to_string();
         let placed = jobs::place(self.exp, self.mine, recovered.records, &what)?;
         let todo: Vec<Job> = self
@@ -222,6 +269,7 @@ impl Staged<'_> {
                     .unwrap_or_else(|e| e.into_inner())
                     .append(&record, series.as_ref())?;
                 progress.inc(cost(self.exp, job));
+                crash_point("job-journaled");
                 if abort_after == Some(finished.fetch_add(1, Ordering::SeqCst) + 1) {
                     std::process::abort();
                 }
@@ -237,7 +285,7 @@ impl Staged<'_> {
             .map(|(b, a)| b - a);
 
         // the journal, in job order, is runs.jsonl and series.jsonl
-        let (_, recovered) = Journal::open(self.dir)?;
+        let (_, recovered) = Journal::open(self.dir, self.experiment)?;
         let placed = jobs::place(self.exp, self.mine, recovered.records, &what)?;
         let records: Vec<&str> = placed.iter().flatten().map(String::as_str).collect();
         if records.len() != self.mine.len() {
@@ -250,10 +298,10 @@ impl Staged<'_> {
                 ),
             ));
         }
-        write_lines(&self.dir.join("runs.jsonl"), &records)?;
+        write_lines(&self.files.join("runs.jsonl"), &records)?;
         let series = jobs::order_series(self.exp, recovered.series);
         let series: Vec<&str> = series.iter().map(String::as_str).collect();
-        write_lines(&self.dir.join("series.jsonl"), &series)?;
+        write_lines(&self.files.join("series.jsonl"), &series)?;
 
         let info = RunInfo {
             config_source: self.exp.source.label(),
@@ -271,11 +319,11 @@ impl Staged<'_> {
             metapf_version: env!("CARGO_PKG_VERSION").to_string(),
         };
         if self.opts.shard.is_some() {
-            write_json(&self.dir.join("shard.json"), &info)?;
+            write_json(&self.files.join("shard.json"), &info)?;
         } else {
-            write_json(&self.dir.join("run.json"), &info)?;
+            write_json(&self.files.join("run.json"), &info)?;
             render(
-                self.dir,
+                self.files,
                 self.exp,
                 std::slice::from_ref(&info),
                 self.jobs_total,

@@ -7,12 +7,20 @@
 //! rather than a home-made hash: std has no file digest, and the digests can
 //! be checked by anyone with `sha256sum`.
 //!
-//! The experiment hash covers the config text, the command-line overrides
-//! and the map's coordinates (a map file may change between runs of the
-//! same config), so two outputs with the same hash ran the same jobs on the
-//! same data.
+//! The manifest is also the proof that a directory is paper-repro's to
+//! replace ([`owned_files`]): its [`FORMAT`] tag, and every file of the
+//! directory listed with its size and digest. A file name alone proves
+//! nothing.
+//!
+//! The experiment is identified by meaning, not spelling: the config with
+//! its `map`, `seed` and `runs` keys taken out (they are compared as the
+//! effective values), the map's coordinates (not its path), the effective
+//! base seed and run count. So `maps/ok.mat` and `./maps/ok.mat`, or an
+//! explicit `--seed` equal to the config's, are the same experiment, and a
+//! map file that changed between two runs is not.
 
-use crate::record::{MapData, Overrides, io_err, read_json, write_json};
+use crate::config::Experiment;
+use crate::record::{MapData, io_err, read_json, write_json};
 use metapf::{Error, Result};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -23,6 +31,9 @@ use std::path::Path;
 /// File name of the manifest.
 pub const MANIFEST: &str = "manifest.json";
 
+/// The format tag of a manifest this version writes.
+pub const FORMAT: &str = "paper-repro-output/2";
+
 /// What an output holds, apart from its files. A run in progress keeps it
 /// in its staging directory; `--resume` continues only a run whose identity
 /// is the same.
@@ -30,12 +41,21 @@ pub const MANIFEST: &str = "manifest.json";
 pub struct Identity {
     /// `paper-repro <version>`.
     pub tool: String,
-    /// Where the config came from.
+    /// Where the config came from (as given; not compared).
     pub config_source: String,
-    /// SHA-256 of config text, overrides and map (hex).
+    /// Where the map came from (as given; not compared).
+    pub map_source: String,
+    /// SHA-256 of everything below (hex): one value to compare.
     pub experiment_sha256: String,
-    /// Base seed `S`.
+    /// SHA-256 of the config's meaning (its TOML table without `map`,
+    /// `seed` and `runs`) (hex).
+    pub config_sha256: String,
+    /// SHA-256 of the map's landmark and waypoint coordinates (hex).
+    pub map_sha256: String,
+    /// Effective base seed `S` (config or `--seed`).
     pub seed: u64,
+    /// Effective runs per algorithm and particle count (config or `--runs`).
+    pub runs: usize,
     /// `(K, N)` for shard K of N, `None` for a whole run or a merge.
     pub shard: Option<(usize, usize)>,
     /// Jobs in the whole experiment.
@@ -44,67 +64,127 @@ pub struct Identity {
     pub jobs_run: usize,
 }
 
+fn sha256_parts(parts: &[&[u8]]) -> String {
+    let mut h = Sha256::new();
+    for part in parts {
+        // length-prefixed, so no two different lists hash alike
+        h.update((part.len() as u64).to_le_bytes());
+        h.update(part);
+    }
+    hex(&h.finalize())
+}
+
 impl Identity {
-    /// The identity of a run of `config_toml` with `overrides` on `map`.
+    /// The identity of a run of `exp` on `map` (shard `(K, N)`, `(jobs in
+    /// the experiment, jobs of this run)`).
     pub fn new(
-        config_source: String,
-        config_toml: &str,
-        overrides: &Overrides,
+        exp: &Experiment,
         map: &MapData,
-        seed: u64,
         shard: Option<(usize, usize)>,
         jobs: (usize, usize),
     ) -> Identity {
-        let mut h = Sha256::new();
-        for part in [
-            config_toml.to_string(),
-            serde_json::to_string(overrides).unwrap_or_default(),
-            serde_json::to_string(&(&map.landmarks, &map.waypoints)).unwrap_or_default(),
-        ] {
-            // length-prefixed, so no two different triples hash alike
-            h.update((part.len() as u64).to_le_bytes());
-            h.update(part.as_bytes());
-        }
+        // the config's meaning: its table without the keys compared as
+        // effective values; a text that does not parse (it did, to build
+        // `exp`) falls back to the text itself
+        let config = match toml::from_str::<toml::Table>(&exp.toml_text) {
+            Ok(mut t) => {
+                for k in ["map", "seed", "runs"] {
+                    t.remove(k);
+                }
+                toml::to_string(&t).unwrap_or_else(|_| exp.toml_text.clone())
+            }
+            Err(_) => exp.toml_text.clone(),
+        };
+        let config_sha256 = sha256_parts(&[config.as_bytes()]);
+        let coords = serde_json::to_string(&(&map.landmarks, &map.waypoints)).unwrap_or_default();
+        let map_sha256 = sha256_parts(&[coords.as_bytes()]);
+        let experiment_sha256 = sha256_parts(&[
+            config_sha256.as_bytes(),
+            map_sha256.as_bytes(),
+            &exp.seed.to_le_bytes(),
+            &(exp.runs as u64).to_le_bytes(),
+        ]);
         Identity {
             tool: format!("paper-repro {}", env!("CARGO_PKG_VERSION")),
-            config_source,
-            experiment_sha256: hex(&h.finalize()),
-            seed,
+            config_source: exp.source.label(),
+            map_source: map.source.clone(),
+            experiment_sha256,
+            config_sha256,
+            map_sha256,
+            seed: exp.seed,
+            runs: exp.runs,
             shard,
             jobs_total: jobs.0,
             jobs_run: jobs.1,
         }
     }
 
-    /// The first field in which `self` and `other` differ, as
-    /// `field: ours vs theirs`, or `None` when they are the same.
+    /// Every field in which `self` ("here") and `other` ("there") differ,
+    /// as `field: ours here, theirs there` joined by `; `, or `None` when
+    /// they are the same experiment, shard and job count.
     pub fn difference(&self, other: &Identity) -> Option<String> {
-        let d = |f: &str, a: String, b: String| (a != b).then(|| format!("{f}: {a} vs {b}"));
-        d("tool", self.tool.clone(), other.tool.clone())
-            .or_else(|| {
-                d(
-                    "experiment (config, overrides, map)",
-                    self.experiment_sha256.clone(),
-                    other.experiment_sha256.clone(),
-                )
-            })
-            .or_else(|| {
-                d(
-                    "shard",
-                    format!("{:?}", self.shard),
-                    format!("{:?}", other.shard),
-                )
-            })
-            .or_else(|| {
-                d(
-                    "jobs",
-                    self.jobs_total.to_string(),
-                    other.jobs_total.to_string(),
-                )
-            })
+        let mut out = Vec::new();
+        let mut d = |f: &str, a: String, b: String| {
+            if a != b {
+                out.push(format!("{f}: {a} here, {b} there"));
+            }
+        };
+        d("tool", self.tool.clone(), other.tool.clone());
+        // the hashes decide; the sources (spellings) only label them
+        let mut labelled = |f: &str, a: (&str, &str), b: (&str, &str)| {
+            if a.0 != b.0 {
+                out.push(format!(
+                    "{f}: {} ({}) here, {} ({}) there",
+                    short(a.0),
+                    a.1,
+                    short(b.0),
+                    b.1
+                ));
+            }
+        };
+        labelled(
+            "config (its text without map, seed and runs; SHA-256)",
+            (&self.config_sha256, &self.config_source),
+            (&other.config_sha256, &other.config_source),
+        );
+        labelled(
+            "map (coordinates; SHA-256)",
+            (&self.map_sha256, &self.map_source),
+            (&other.map_sha256, &other.map_source),
+        );
+        let mut d = |f: &str, a: String, b: String| {
+            if a != b {
+                out.push(format!("{f}: {a} here, {b} there"));
+            }
+        };
+        d("seed", self.seed.to_string(), other.seed.to_string());
+        d("runs", self.runs.to_string(), other.runs.to_string());
+        d("shard", shard_label(self.shard), shard_label(other.shard));
+        d(
+            "jobs",
+            self.jobs_total.to_string(),
+            other.jobs_total.to_string(),
+        );
+        let same_parts = out.is_empty();
+        if same_parts && self.experiment_sha256 != other.experiment_sha256 {
+            out.push(format!(
+                "experiment (SHA-256): {} here, {} there",
+                short(&self.experiment_sha256),
+                short(&other.experiment_sha256)
+            ));
+        }
+        (!out.is_empty()).then(|| out.join("; "))
     }
 }
 
+/// The first 12 hex digits of a digest (for messages).
+fn short(h: &str) -> String {
+    h.chars().take(12).collect()
+}
+
+fn shard_label(s: Option<(usize, usize)>) -> String {
+    s.map_or("none (whole run)".into(), |(k, n)| format!("{k}/{n}"))
+}
 /// Size and digest of one file.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FileDigest {
@@ -117,6 +197,8 @@ pub struct FileDigest {
 /// `manifest.json`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
     /// What the output is.
     #[serde(flatten)]
     pub identity: Identity,
@@ -154,10 +236,11 @@ fn files_of(dir: &Path) -> Result<Vec<String>> {
     for e in std::fs::read_dir(dir).map_err(|e| io_err(dir, e))? {
         let e = e.map_err(|e| io_err(dir, e))?;
         let name = e.file_name().to_string_lossy().into_owned();
-        if !e.path().is_file() {
+        let is_file = e.file_type().map_err(|x| io_err(&e.path(), x))?.is_file();
+        if !is_file {
             return Err(Error::file(
                 e.path().display().to_string(),
-                "unexpected: an output directory holds files only",
+                "unexpected: an output directory holds regular files only",
             ));
         }
         names.push(name);
@@ -175,6 +258,7 @@ pub fn write(dir: &Path, identity: &Identity) -> Result<Manifest> {
         }
     }
     let m = Manifest {
+        format: FORMAT.into(),
         identity: identity.clone(),
         files,
     };
@@ -194,16 +278,35 @@ pub fn verify(dir: &Path) -> Result<Manifest> {
         ));
     }
     let m: Manifest = read_json(&path)?;
+    if m.format != FORMAT {
+        return Err(Error::file(
+            path.display().to_string(),
+            format!("format `{}`, this paper-repro reads `{FORMAT}`", m.format),
+        ));
+    }
+    check_files(dir, &m.files)?;
+    Ok(m)
+}
+
+/// Checks that `dir` holds exactly `manifest.json` and `files`, each with
+/// its size and digest.
+fn check_files(dir: &Path, files: &BTreeMap<String, FileDigest>) -> Result<()> {
     for name in files_of(dir)? {
-        if name != MANIFEST && !m.files.contains_key(&name) {
+        if name != MANIFEST && !files.contains_key(&name) {
             return Err(Error::file(
                 dir.join(&name).display().to_string(),
                 "is not in manifest.json: not part of this output",
             ));
         }
     }
-    for (name, want) in &m.files {
+    for (name, want) in files {
         let p = dir.join(name);
+        if name == MANIFEST || name.contains(['/', '\\']) || name == ".." || name == "." {
+            return Err(Error::file(
+                dir.join(MANIFEST).display().to_string(),
+                format!("lists `{name}`, which is not a file name of an output"),
+            ));
+        }
         if !p.is_file() {
             return Err(Error::file(
                 p.display().to_string(),
@@ -221,5 +324,50 @@ pub fn verify(dir: &Path) -> Result<Manifest> {
             ));
         }
     }
-    Ok(m)
+    Ok(())
+}
+
+/// The files of `dir` (`manifest.json` last) when it is provably a
+/// paper-repro output and may be replaced: its `manifest.json` carries the
+/// format tag of this version or of an earlier one (a `tool` of
+/// `paper-repro …`), and the directory holds exactly the files it lists,
+/// each with its size and SHA-256. Anything else is an error saying why the
+/// directory is not ours (nothing is deleted on a file name alone).
+pub fn owned_files(dir: &Path) -> Result<Vec<String>> {
+    let path = dir.join(MANIFEST);
+    let not_ours = |why: String| {
+        Error::file(
+            dir.display().to_string(),
+            format!("is not a paper-repro output ({why})"),
+        )
+    };
+    if !path.is_file() {
+        return Err(not_ours("it has no manifest.json".into()));
+    }
+    #[derive(Deserialize)]
+    struct Tagged {
+        #[serde(default)]
+        format: Option<String>,
+        #[serde(default)]
+        tool: Option<String>,
+        files: BTreeMap<String, FileDigest>,
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| io_err(&path, e))?;
+    let m: Tagged = serde_json::from_str(&text)
+        .map_err(|e| not_ours(format!("its manifest.json is not paper-repro's: {e}")))?;
+    let tagged = match (&m.format, &m.tool) {
+        (Some(f), _) => f == FORMAT || f.starts_with("paper-repro-output/"),
+        (None, Some(t)) => t.starts_with("paper-repro "),
+        (None, None) => false,
+    };
+    if !tagged {
+        return Err(not_ours(
+            "its manifest.json has no paper-repro format tag".into(),
+        ));
+    }
+    check_files(dir, &m.files)
+        .map_err(|e| not_ours(format!("it does not match its manifest.json: {e}")))?;
+    let mut names: Vec<String> = m.files.into_keys().collect();
+    names.push(MANIFEST.into());
+    Ok(names)
 }

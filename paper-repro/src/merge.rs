@@ -10,7 +10,7 @@
 use crate::config::{ConfigSource, Experiment};
 use crate::jobs::{job_list, order_series, place};
 use crate::manifest::{self, MANIFEST, Manifest};
-use crate::output::Staging;
+use crate::output::{Kind, Staging};
 use crate::record::{
     RunInfo, RunRecord, Series, io_err, read_json, read_jsonl_lines, write_json, write_lines,
 };
@@ -125,9 +125,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     let mut identity = first.clone();
     identity.shard = None;
     identity.jobs_run = records.len();
-    let staging = Staging::begin(out, &identity, false)?;
+    let staging = Staging::begin(out, &identity, Kind::Merge, false)?;
     let written = (|| {
-        let dir = &staging.dir;
+        let dir = &staging.files;
         write_lines(&dir.join("runs.jsonl"), &records)?;
         write_lines(&dir.join("series.jsonl"), &series)?;
         write_json(&dir.join("shards.json"), &infos)?;
@@ -138,10 +138,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             staging.commit()?;
             Ok(records.len())
         }
-        Err(e) => {
-            staging.abandon();
-            Err(e)
-        }
+        Err(e) => Err(staging.fail(e)),
     }
 }
 

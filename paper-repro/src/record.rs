@@ -303,9 +303,12 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     serde_json::from_str(&s).map_err(|e| Error::file(path.display().to_string(), e.to_string()))
 }
 
-/// Writes a text file.
+/// Writes a text file (a step of the write path:
+/// [`crate::output::crash_point`]).
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| io_err(path, e))
+    std::fs::write(path, text).map_err(|e| io_err(path, e))?;
+    crate::output::crash_point("file-written");
+    Ok(())
 }
 
 /// An I/O error as an [`Error::File`].

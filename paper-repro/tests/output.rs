@@ -168,6 +168,15 @@ fn a_new_run_replaces_an_output_whole_and_a_failed_one_leaves_it_intact() {
         "{e}"
     );
 
+    // ... so the output is no longer provably ours: refused, nothing deleted
+    let e = run(&quick(&out)).unwrap_err().to_string();
+    assert!(
+        e.contains("table9.csv") && e.contains("not a paper-repro output"),
+        "{e}"
+    );
+    assert_eq!(read(&out.join("table9.csv")), "stale");
+    std::fs::remove_file(out.join("table9.csv")).unwrap();
+
     // a shard into the finished directory: replaced whole, no old REPORT
     let mut o = quick(&out);
     o.shard = Some(Shard { k: 1, n: 2 });
@@ -239,7 +248,10 @@ fn merge_refuses_its_own_input_and_disagreeing_or_damaged_shards() {
     let e = merge(&[s1.clone(), other], &base.join("m1"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("disagrees") && e.contains("experiment"), "{e}");
+    assert!(
+        e.contains("disagrees") && e.contains("seed: 8 here, 7 there"),
+        "{e}"
+    );
 
     // a whole run given as a shard
     let whole = base.join("whole");
