@@ -72,7 +72,14 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         Some(p) => (Map::load(p)?, p.display().to_string()),
         None => (Map::builtin(), "builtin".to_string()),
     };
+    cli::fits(
+        "--particles",
+        args.particles as u128,
+        args.particles as u128 * (24 + 48 * map.landmarks.len() as u128),
+        "24 bytes a particle plus 48 per landmark",
+    )?;
     let mut log = simulate(&map, &sim, args.seed)?;
+    cli::course_has_length(&log, &map_name)?;
     if let Some(k) = args.steps {
         log = truncate(log, k);
     }

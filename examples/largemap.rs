@@ -53,7 +53,30 @@ struct Args {
     seed: u64,
 }
 
+/// Bytes of one landmark (mean and 2x2 covariance), a lower bound.
+const LANDMARK_BYTES: u128 = 48;
+
+/// Refuses `--landmarks` / `--particles` whose maps cannot fit in memory:
+/// the map, the prior map and the store (shared by the tree, one per
+/// particle for the flat store).
+fn check_sizes(args: &Args) -> Result<()> {
+    let copies = match args.store {
+        Store::Tree => 3,
+        Store::Flat => 2 + args.particles as u128,
+    };
+    cli::fits(
+        "--landmarks",
+        args.landmarks as u128,
+        args.landmarks as u128 * LANDMARK_BYTES * copies,
+        &format!(
+            "{LANDMARK_BYTES} bytes a landmark, {copies} copies with --store {:?}",
+            args.store
+        ),
+    )
+}
+
 fn drive<S: LandmarkStore>(args: &Args) -> Result<(u32, f64, usize)> {
+    check_sizes(args)?;
     let corridor = Corridor::new(args.landmarks)?;
     let map = corridor.map()?;
     let log = simulate(&map, &SimConfig::paper(), args.seed)?;

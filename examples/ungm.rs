@@ -78,6 +78,20 @@ fn app(args: Args) -> metapf::Result<()> {
     cli::optimizer(&args.optimizer)?; // a bad name or file fails before any run
     let model = Ungm::default();
     let sizes = [100usize, 1_000];
+    // sizes bounded before anything is allocated: one RMSE per run and
+    // size (16 bytes with the vector's growth), three values per step
+    cli::fits(
+        "--runs",
+        args.runs as u128,
+        args.runs as u128 * sizes.len() as u128 * 16,
+        "16 bytes per run and particle count",
+    )?;
+    cli::fits(
+        "--steps",
+        args.steps as u128,
+        args.steps as u128 * 24,
+        "truth, observation and estimate: 24 bytes a step",
+    )?;
     let mut rmse = vec![Vec::new(); sizes.len()];
     for r in 0..args.runs {
         let r = r as u64;

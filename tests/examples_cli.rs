@@ -60,3 +60,38 @@ fn an_error_is_a_failing_exit_status() {
     let e = Error::config("particles", "must be at least 1");
     assert_eq!(cli::exit(Err(e)), ExitCode::FAILURE);
 }
+
+#[test]
+fn sizes_beyond_the_machine_are_refused_naming_the_option() {
+    // `ungm --runs 1e9`, `largemap --landmarks 1e11`: lower bounds of
+    // their memory, far beyond any machine
+    let e = cli::fits(
+        "--runs",
+        1_000_000_000_000,
+        16_000_000_000_000_000,
+        "16 bytes a run",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("--runs") && e.contains("16000000.0 GB") && e.contains("this machine's"),
+        "{e}"
+    );
+    assert!(cli::fits("--runs", 20, 20 * 16, "16 bytes a run").is_ok());
+    assert!(cli::machine_memory() > 0);
+}
+
+#[test]
+fn a_course_with_no_length_is_refused() {
+    use metapf::slam::map::Map;
+    use metapf::slam::sim::{SimConfig, simulate};
+    use nalgebra::Vector2;
+    let map = Map::new(vec![Vector2::new(10.0, 10.0)], vec![Vector2::zeros()]).unwrap();
+    let log = simulate(&map, &SimConfig::paper(), 1).unwrap();
+    let e = cli::course_has_length(&log, "one.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("one.csv") && e.contains("no length"), "{e}");
+    let log = simulate(&Map::builtin(), &SimConfig::paper(), 1).unwrap();
+    cli::course_has_length(&log, "builtin").unwrap();
+}

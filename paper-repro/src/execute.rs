@@ -71,6 +71,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
         }
         filters.push((alg, cfg));
     }
+    check_sizes(exp, &map)?;
     let p = Prepared {
         exp,
         map,
@@ -78,8 +79,146 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
         sim,
         filters,
     };
-    check_selection_phases(&p)?;
+    // run 0's data: a course with no length leaves every metric undefined
+    let log0 = simulate(&p.map, &p.sim, crate::jobs::data_seed(exp.seed, 0))?;
+    if log0.control_steps() == 0 {
+        let far = p.map.waypoints.iter().map(|w| w.norm()).fold(0.0, f64::max);
+        return Err(Error::config(
+            if exp.overrides.map.is_some() {
+                "--map"
+            } else {
+                "map"
+            },
+            format!(
+                "`{}`: the course has no length: its {} waypoint(s) lie within \
+                 sim.at_waypoint = {} m of the start point (0, 0) (the farthest {far:.3} m \
+                 away), so a run ends before its first control step and every metric would be \
+                 undefined; give waypoints away from the start",
+                exp.map.label(),
+                p.map.waypoints.len(),
+                p.sim.at_waypoint
+            ),
+        ));
+    }
+    check_selection_phases(&p, log0.observation_epochs())?;
     Ok(p)
+}
+
+/// The machine's physical memory (bytes): Linux's `MemTotal`; elsewhere
+/// 1 TiB (a bound no laptop reaches, so only absurd sizes are refused).
+pub fn machine_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("MemTotal:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(1 << 40, |kb| kb * 1024)
+}
+
+/// `bytes` as `12.3 GB`.
+pub fn show_bytes(bytes: u128) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1000.0 && u + 1 < units.len() {
+        v /= 1000.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", units[u])
+}
+
+/// Refuses a size whose estimated memory (a lower bound) is more than the
+/// machine has: `field` (= `value`) needs at least `bytes` (`why` says how
+/// that was estimated).
+fn fits(field: &str, value: u128, bytes: u128, why: &str) -> Result<()> {
+    let have = machine_memory() as u128;
+    if bytes > have {
+        return Err(Error::config(
+            field,
+            format!(
+                "{value} needs at least {} of memory ({why}), more than this machine's {}",
+                show_bytes(bytes),
+                show_bytes(have)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Bytes of one FastSLAM particle with `landmarks` landmarks, a lower bound
+/// (pose, and per landmark a mean and a 2x2 covariance).
+const PARTICLE_BYTES: u128 = 24;
+/// Bytes of one mapped landmark, a lower bound.
+const LANDMARK_BYTES: u128 = 48;
+/// Bytes of one optimiser genome (a pose), a lower bound.
+const GENOME_BYTES: u128 = 24;
+/// Bytes a job holds until the end of a run (its place in the job list and
+/// its record line), a lower bound.
+const JOB_BYTES: u128 = 200;
+
+/// Bounds every size by the machine's memory before anything is
+/// allocated: particles (per filter, with the map's landmarks), the
+/// optimiser's population `np`, and the number of jobs (runs × particle
+/// counts × algorithms).
+fn check_sizes(exp: &Experiment, map: &Map) -> Result<()> {
+    let lm = map.landmarks.len() as u128;
+    let mut jobs: u128 = 0;
+    for (i, a) in exp.algorithms.iter().enumerate() {
+        let mut counts: std::collections::BTreeMap<usize, usize> =
+            a.particles.iter().map(|&p| (p, a.runs)).collect();
+        if let Some(s) = exp.sweep.as_ref().filter(|s| s.algorithms.contains(&i)) {
+            for &p in &s.particles {
+                let r = counts.entry(p).or_insert(0);
+                *r = (*r).max(s.runs);
+            }
+        }
+        for (&p, &runs) in &counts {
+            let field = if a.particles.contains(&p) {
+                format!("algorithms[{i}].particles")
+            } else {
+                "sweep.particles".into()
+            };
+            fits(
+                &field,
+                p as u128,
+                p as u128 * (PARTICLE_BYTES + lm * LANDMARK_BYTES),
+                &format!(
+                    "{PARTICLE_BYTES} bytes a particle plus {LANDMARK_BYTES} per landmark, {lm} \
+                     landmarks"
+                ),
+            )?;
+            jobs += runs as u128;
+        }
+        if let Some(opt) = &a.optimizer {
+            let t = to_table(opt, "optimizer")?;
+            if let Some(np) = t.get("np").and_then(|v| v.as_integer())
+                && np > 0
+            {
+                fits(
+                    &format!("algorithms[{i}].optimizer.np"),
+                    np as u128,
+                    np as u128 * GENOME_BYTES,
+                    &format!("{GENOME_BYTES} bytes a genome"),
+                )?;
+            }
+        }
+    }
+    let runs_field = if exp.overrides.runs.is_some() {
+        "--runs"
+    } else {
+        "runs"
+    };
+    fits(
+        runs_field,
+        exp.runs as u128,
+        jobs * JOB_BYTES,
+        &format!(
+            "{jobs} jobs (runs x particle counts x algorithms) of {JOB_BYTES} bytes each, held \
+             until the end"
+        ),
+    )
 }
 
 /// Refuses a multi-strategy DE whose strategy-selection phase no run can
@@ -87,8 +226,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
 /// least `g_max` when it counts generations, or at least the number of
 /// observation epochs of the simulated run 0 (an upper bound on the
 /// optimiser calls of a run) when it counts filter steps.
-fn check_selection_phases(p: &Prepared<'_>) -> Result<()> {
-    let mut epochs: Option<usize> = None;
+fn check_selection_phases(p: &Prepared<'_>, n: usize) -> Result<()> {
     for (i, a) in p.exp.algorithms.iter().enumerate() {
         let Some(opt) = &a.optimizer else { continue };
         let t = to_table(opt, "optimizer")?;
@@ -111,14 +249,6 @@ fn check_selection_phases(p: &Prepared<'_>) -> Result<()> {
                 ));
             }
             Some("filter-steps") => {
-                let n = match epochs {
-                    Some(n) => n,
-                    None => {
-                        let seed = crate::jobs::data_seed(p.exp.seed, 0);
-                        let log = simulate(&p.map, &p.sim, seed)?;
-                        *epochs.insert(log.observation_epochs())
-                    }
-                };
                 if phase as usize >= n {
                     return Err(Error::config(
                         field,
