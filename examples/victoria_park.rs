@@ -1,6 +1,6 @@
-//! Dead reckoning, FastSLAM 1.0, FastSLAM 2.0, DE-FastSLAM and MDE-FastSLAM
-//! 2.0 (and EKF-SLAM when it can run) on the real Victoria Park data set,
-//! measured against its GPS.
+//! Dead reckoning, FastSLAM 1.0, FastSLAM 2.0, DE-FastSLAM, MDE-FastSLAM
+//! 2.0 and EKF-SLAM (nearest-neighbour association with a χ² gate) on the
+//! real Victoria Park data set, measured against its GPS.
 //!
 //! ```text
 //! cargo run --release --example victoria_park -- --data DIR [--particles N]
@@ -18,7 +18,9 @@
 //! - vehicle: Ackermann with the laser offset ([`metapf::slam::ackermann::Ackermann::victoria_park`]);
 //! - `Q = diag(0.5 m/s, 3°)²`, `R = diag(1 m, 2°)²`: see
 //!   [`LogConfig`] for the reasons;
-//! - unknown association with the parameters of [`victoria::association`];
+//! - unknown association with the parameters of [`victoria::association`]
+//!   (EKF-SLAM uses its gate and new-landmark threshold, without pruning, as
+//!   Bailey's `ekfslam` does);
 //! - DE-FastSLAM and MDE-FastSLAM 2.0: the paper's presets (NP = 10,
 //!   `G_max = 1000`, per-particle populations), with `--g-max` / `--patience`
 //!   to shorten them (1000 generations per scan for 7,000 scans is slow);
@@ -298,6 +300,8 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                 if !spread.is_finite() || r.pose_spread.iter().any(|s| !s.is_finite()) {
                     return Err("the particle spread is not finite".into());
                 }
+                // EKF-SLAM has no particles, so no spread
+                let spread = (!r.pose_spread.is_empty()).then_some(spread);
                 let generations =
                     (cfg.optimizer.is_some() && !r.generations.is_empty()).then(|| {
                         r.generations.iter().sum::<usize>() as f64 / r.generations.len() as f64
@@ -305,7 +309,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                 Ok(Outcome {
                     err,
                     landmarks: Some(r.map_size),
-                    spread: Some(spread),
+                    spread,
                     generations,
                     seconds: r.wall_time_s,
                     path: r.path,

@@ -307,3 +307,102 @@ fn ekf_covariance_is_positive_definite_once_noise_has_entered_every_direction() 
     let log = simulate(&Map::builtin(), &SimConfig::paper(), 2).unwrap();
     run_ekf(&log).unwrap();
 }
+
+/// Unknown association (Bailey's `data_associate`): a re-observation
+/// inside the gate updates its landmark, a measurement far from every
+/// landmark creates one, one in between is ignored.
+#[test]
+fn nearest_neighbour_associates_gates_and_creates() {
+    use metapf::slam::association::Association;
+    let m = |range: f64, bearing: f64| Measurement {
+        range,
+        bearing,
+        id: None,
+    };
+    let mut ekf = Ekf::new(
+        Pose::zeros(),
+        Matrix3::zeros(),
+        Matrix2::identity() * 1e-3,
+        r(),
+    )
+    .unwrap();
+    // first scan: nothing in the map, both measurements are new
+    let n = ekf
+        .observe_nearest(&[m(10.0, 0.0), m(10.0, 1.0)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!((n, ekf.num_landmarks()), (2, 2));
+    let before = ekf.landmark_covariance(0).unwrap();
+    // a re-observation close to landmark 0: associated, no new landmark,
+    // and its covariance shrinks
+    let n = ekf
+        .observe_nearest(&[m(10.05, 0.002)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!((n, ekf.num_landmarks()), (0, 2));
+    assert!(ekf.landmark_covariance(0).unwrap().trace() < before.trace());
+    // far from both (nis > 50): a new landmark with the next id
+    let n = ekf
+        .observe_nearest(&[m(30.0, -1.0)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!((n, ekf.landmark_ids()), (1, &[0, 1, 2][..]));
+    // between the gate and the new-landmark threshold: ignored
+    let cov = ekf.landmark_covariance(0).unwrap();
+    let s = cov[(0, 0)] + r()[(0, 0)];
+    let dr = (20.0 * s).sqrt(); // nis ≈ 20 in range alone
+    let state = ekf.state().to_vec();
+    let n = ekf
+        .observe_nearest(&[m(10.0 + dr, 0.0)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!((n, ekf.num_landmarks()), (0, 3));
+    assert_eq!(ekf.state(), &state[..], "not associated either");
+
+    // a whole simulated run: close to the known-association result, and
+    // the map about the true one
+    let log = simulate(&Map::builtin(), &SimConfig::paper(), 3).unwrap();
+    let known = run_ekf(&log).unwrap();
+    let unknown = metapf::slam::ekf::run_ekf_associating(
+        &log,
+        &EkfOptions::default(),
+        &Association::unknown(),
+    )
+    .unwrap();
+    let rmse = |out: &metapf::slam::ekf::EkfOutput| {
+        (out.estimates
+            .iter()
+            .zip(&log.truth)
+            .map(|(e, f)| (e.xy() - f.xy).norm_squared())
+            .sum::<f64>()
+            / log.truth.len() as f64)
+            .sqrt()
+    };
+    let (rk, ru) = (rmse(&known), rmse(&unknown));
+    assert!(ru < 2.0 * rk + 0.5, "unknown {ru} vs known {rk}");
+    let truth = log.landmarks.as_ref().unwrap().len();
+    let mapped = unknown.landmarks.iter().flatten().count();
+    assert!(
+        mapped >= truth * 8 / 10 && mapped <= truth * 3 / 2,
+        "{mapped} landmarks for {truth}"
+    );
+    // known association through the new entry point is the old one, bit for bit
+    let again =
+        metapf::slam::ekf::run_ekf_associating(&log, &EkfOptions::default(), &Association::Known)
+            .unwrap();
+    assert_eq!(again, known);
+}
+
+/// `run` accepts EKF-SLAM with unknown association (it used to refuse it).
+#[test]
+fn run_takes_ekf_slam_with_unknown_association() {
+    use metapf::slam::association::Association;
+    use metapf::slam::run::{Algorithm, SlamConfig, run};
+    let log = truncate(
+        simulate(&Map::builtin(), &SimConfig::paper(), 5).unwrap(),
+        2000,
+    );
+    let cfg = SlamConfig {
+        association: Association::unknown(),
+        ..SlamConfig::default()
+    };
+    let r = run(&Algorithm::EkfSlam, &log, &cfg).unwrap();
+    assert!(r.robot_rmse.is_finite() && r.landmark_rmse.is_finite());
+    assert!(r.map_size > 0);
+}

@@ -11,8 +11,11 @@
 //! - augmentation of a new landmark from the inverse observation
 //!   `l = g(x_v, z)` with `Jp = ∂g/∂x_v`, `Jz = ∂g/∂z`:
 //!   `P_ll = Jp P_vv Jpᵀ + Jz R Jzᵀ`, `P_l· = Jp P_v·`;
-//! - known data association: measurements carry the landmark id.
+//! - data association known (measurements carry the landmark id) or
+//!   unknown: nearest neighbour with a χ² gate and a new-landmark threshold
+//!   ([`Ekf::observe_nearest`], Bailey's `data_associate`).
 
+use super::association::Association;
 use super::log::{Event, Fix, Measurement, SlamLog};
 use super::sensor::{innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians};
 use super::spd::{CHECK_EVERY, check_spd_dense};
@@ -23,7 +26,7 @@ use crate::num::wrap_angle;
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatRef, Par, Side};
-use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix2x3, Matrix3, SMatrix, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -366,6 +369,75 @@ impl Ekf {
         self.update_with(&again, mode)
     }
 
+    /// The normalised innovation squared `νᵀ S⁻¹ ν` of measurement `z`
+    /// against the landmark in slot `s`, and the normalised distance
+    /// `nis + ln det S`, with `S = H P Hᵀ + R` from the pose and landmark
+    /// blocks of `P`; `None` when `S` is not invertible.
+    fn association_distance(&self, z: &Vector2<f64>, s: usize) -> Option<(f64, f64)> {
+        let pose = self.pose();
+        let c = 3 + 2 * s;
+        let lm = Vector2::new(self.x[c], self.x[c + 1]);
+        let (hv, hf): (Matrix2x3<f64>, Matrix2<f64>) = observe_jacobians(&pose, &lm);
+        let v = innovation(z, &observe(&pose, &lm));
+        let idx = [0, 1, 2, c, c + 1];
+        let sub = SMatrix::<f64, 5, 5>::from_fn(|i, j| self.p[(idx[i], idx[j])]);
+        let h =
+            SMatrix::<f64, 2, 5>::from_fn(|i, j| if j < 3 { hv[(i, j)] } else { hf[(i, j - 3)] });
+        let s_mat = h * sub * h.transpose() + self.r;
+        let s_mat = (s_mat + s_mat.transpose()) * 0.5;
+        let inv = s_mat.try_inverse()?;
+        let nis = (v.transpose() * inv * v)[0];
+        let det = s_mat.determinant();
+        (nis.is_finite() && det > 0.0).then(|| (nis, nis + det.ln()))
+    }
+
+    /// Processes one scan with unknown association, as Bailey's
+    /// `data_associate`: each measurement goes to the landmark with the
+    /// smallest normalised distance `nis + ln det S` among those with
+    /// `nis < gate` (several measurements may go to one landmark); a
+    /// measurement with none is a new landmark if its smallest `nis`
+    /// exceeds `new_landmark`, and is ignored (ambiguous) otherwise. The
+    /// state is updated with the associated measurements (batch or
+    /// sequential), then the new landmarks are augmented, with fresh ids.
+    /// Measurement ids are not used. Returns the number of new landmarks.
+    pub fn observe_nearest(
+        &mut self,
+        z: &[Measurement],
+        gate: f64,
+        new_landmark: f64,
+        mode: UpdateMode,
+    ) -> Result<usize> {
+        let mut associated = Vec::new();
+        let mut new = Vec::new();
+        for m in z {
+            let zi = m.z();
+            let (mut best, mut nbest, mut outer) = (None, f64::INFINITY, f64::INFINITY);
+            for s in 0..self.ids.len() {
+                let Some((nis, nd)) = self.association_distance(&zi, s) else {
+                    continue;
+                };
+                if nis < gate && nd < nbest {
+                    nbest = nd;
+                    best = Some(s);
+                } else if nis < outer {
+                    outer = nis;
+                }
+            }
+            match best {
+                Some(s) => associated.push((self.ids[s], zi)),
+                None if outer > new_landmark => new.push(zi),
+                None => {}
+            }
+        }
+        self.update_with(&associated, mode)?;
+        let mut next = self.ids.iter().max().map_or(0, |m| m + 1);
+        for zi in &new {
+            self.augment(next, zi)?;
+            next += 1;
+        }
+        Ok(new.len())
+    }
+
     fn update_with(&mut self, obs: &[(usize, Vector2<f64>)], mode: UpdateMode) -> Result<()> {
         match mode {
             UpdateMode::Batch => self.update(obs),
@@ -440,6 +512,22 @@ pub fn run_ekf(log: &SlamLog) -> Result<EkfOutput> {
 /// be symmetric positive definite ([`Ekf::check_covariance`]), else
 /// [`Error::Degenerate`].
 pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
+    run_ekf_associating(log, opts, &Association::Known)
+}
+
+/// [`run_ekf_with`] with the data association `association`:
+/// [`Association::Known`] is exactly [`run_ekf_with`];
+/// [`Association::Unknown`] associates each scan by nearest neighbour
+/// ([`Ekf::observe_nearest`] with its `gate` and `new_landmark`; the
+/// pruning parameters are FastSLAM's and are not used, as in Bailey's
+/// `ekfslam`), and the output's landmarks are indexed by the filter's own
+/// ids (in order of creation), not by the true map's.
+pub fn run_ekf_associating(
+    log: &SlamLog,
+    opts: &EkfOptions,
+    association: &Association,
+) -> Result<EkfOutput> {
+    association.validate()?;
     log.validate()?;
     let mut ekf = Ekf::new(log.initial_pose, Matrix3::zeros(), log.q, log.r)?;
     let mut path = Vec::with_capacity(log.events.len());
@@ -451,7 +539,15 @@ pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
         match e {
             Event::Control { dt, u } => ekf.predict(log.vehicle.as_ref(), u, *dt),
             Event::Observe { z } => {
-                ekf.observe(z, opts.update).map_err(|err| match err {
+                match *association {
+                    Association::Known => ekf.observe(z, opts.update),
+                    Association::Unknown {
+                        gate, new_landmark, ..
+                    } => ekf
+                        .observe_nearest(z, gate, new_landmark, opts.update)
+                        .map(|_| ()),
+                }
+                .map_err(|err| match err {
                     Error::InvalidInput { what, reason } => {
                         Error::input(format!("{what} at event {k}"), reason)
                     }
@@ -479,9 +575,9 @@ pub fn run_ekf_with(log: &SlamLog, opts: &EkfOptions) -> Result<EkfOutput> {
             reason,
         })?;
     }
-    let n = match &log.landmarks {
-        Some(l) => l.len(),
-        None => ekf.landmark_ids().iter().max().map_or(0, |m| m + 1),
+    let n = match (&log.landmarks, association) {
+        (Some(l), Association::Known) => l.len(),
+        _ => ekf.landmark_ids().iter().max().map_or(0, |m| m + 1),
     };
     let landmarks = (0..n).map(|id| ekf.landmark(id)).collect();
     let landmark_covariances = (0..n).map(|id| ekf.landmark_covariance(id)).collect();

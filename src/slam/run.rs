@@ -99,9 +99,10 @@ pub struct RunResult {
 /// Runs `alg` on `log` with `cfg`: validates both, filters every event,
 /// and computes the metrics against `log.truth` / `log.landmarks`.
 ///
-/// [`Algorithm::EkfSlam`] runs [`crate::slam::ekf::run_ekf`] (known
-/// association only, no optimiser; `particles`, `seed`, `resampler`, `store`
-/// are ignored); its particle diagnostics are empty and its NEES uses the
+/// [`Algorithm::EkfSlam`] runs [`crate::slam::ekf::run_ekf`] with known
+/// association, [`crate::slam::ekf::run_ekf_associating`] (nearest
+/// neighbour) with unknown association (no optimiser; `particles`, `seed`,
+/// `resampler`, `store` are ignored); its particle diagnostics are empty and its NEES uses the
 /// EKF's pose covariance. [`Algorithm::Smoother`] runs
 /// [`crate::slam::smoother::smooth`] with the same restrictions; it computes
 /// no pose covariance, so its NEES is NaN (undefined).
@@ -164,14 +165,20 @@ fn run_fastslam<S: LandmarkStore>(
     Ok(finish(alg, log, path, &covs, &map, known, d, start))
 }
 
-/// `alg` (a non-particle estimator) needs no optimiser and known association.
-fn check_gaussian(alg: Algorithm, cfg: &SlamConfig) -> Result<()> {
+/// `alg` (a non-particle estimator) needs no optimiser.
+fn check_no_optimizer(alg: Algorithm, cfg: &SlamConfig) -> Result<()> {
     if cfg.optimizer.is_some() {
         return Err(Error::config(
             "optimizer",
             format!("{} has no particles to optimise; use fastslam2", alg.name()),
         ));
     }
+    Ok(())
+}
+
+/// `alg` (a non-particle estimator) needs no optimiser and known association.
+fn check_gaussian(alg: Algorithm, cfg: &SlamConfig) -> Result<()> {
+    check_no_optimizer(alg, cfg)?;
     if !matches!(cfg.association, Association::Known) {
         return Err(Error::config(
             "association",
@@ -199,9 +206,18 @@ fn run_smoother(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
 }
 
 fn run_ekf_slam(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
-    check_gaussian(Algorithm::EkfSlam, cfg)?;
+    let known = matches!(cfg.association, Association::Known);
+    if known {
+        check_gaussian(Algorithm::EkfSlam, cfg)?;
+    } else {
+        check_no_optimizer(Algorithm::EkfSlam, cfg)?;
+    }
     let start = Instant::now();
-    let out = crate::slam::ekf::run_ekf(log)?;
+    let out = if known {
+        crate::slam::ekf::run_ekf(log)?
+    } else {
+        crate::slam::ekf::run_ekf_associating(log, &Default::default(), &cfg.association)?
+    };
     let map: Vec<(usize, Vector2<f64>)> = out
         .landmarks
         .iter()
@@ -214,7 +230,7 @@ fn run_ekf_slam(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
         out.path,
         &out.pose_covariances,
         &map,
-        true,
+        known,
         Diagnostics::default(),
         start,
     ))
