@@ -131,6 +131,21 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         .into());
     }
 
+    // a --svg that cannot be written fails before any filter runs
+    if let Some(path) = &args.svg {
+        let parent = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        if !parent.is_dir() || path.is_dir() {
+            return Err(format!(
+                "--svg {}: {} is not a directory one can write a file into",
+                path.display(),
+                if path.is_dir() { path } else { parent }.display()
+            )
+            .into());
+        }
+    }
     // a bad optimiser name or file fails before the data are read
     let extra = match &args.optimizer {
         Some(arg) => cli::optimizer(arg)?,
@@ -374,7 +389,8 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     if let Some(path) = &args.svg {
-        std::fs::write(path, svg(&gps, &timed.truth_times, &rows))?;
+        std::fs::write(path, svg(&gps, &timed.truth_times, &rows))
+            .map_err(|e| format!("--svg {}: {e}", path.display()))?;
         println!("wrote {}", path.display());
     }
     println!("{summary}");

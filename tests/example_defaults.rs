@@ -79,3 +79,17 @@ fn victoria_park_default_filters_succeed_on_a_minute_of_the_log() {
         assert!(summary.contains(&format!(" {key}_rmse=")), "{summary}");
     }
 }
+
+/// `victoria_park --svg` into a directory that does not exist fails before
+/// any filter runs (and before the data are read), naming the path.
+#[test]
+fn victoria_park_refuses_an_unwritable_svg_up_front() {
+    let out = Command::new(example("victoria_park"))
+        .args(["--svg", "/no/such/dir/paths.svg", "--data", "/no/such/data"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--svg /no/such/dir/paths.svg"), "{err}");
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("Victoria Park"));
+}

@@ -95,3 +95,22 @@ fn a_course_with_no_length_is_refused() {
     let log = simulate(&Map::builtin(), &SimConfig::paper(), 1).unwrap();
     cli::course_has_length(&log, "builtin").unwrap();
 }
+
+#[test]
+fn a_json_optimizer_with_a_duplicate_key_is_refused() {
+    assert!(cli::no_duplicate_keys(r#"{"type":"de","np":12,"f":0.5}"#).is_ok());
+    let e = cli::no_duplicate_keys(r#"{"type":"de","np":12,"np":40}"#).unwrap_err();
+    assert!(e.contains("duplicate key `np`"), "{e}");
+    let e = cli::no_duplicate_keys(r#"{"a":{"b":1,"b":2}}"#).unwrap_err();
+    assert!(e.contains("`a.b`"), "{e}");
+    let dir = std::env::temp_dir().join(format!("metapf-examples-dup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("de.json");
+    std::fs::write(&p, r#"{"type":"de","np":12,"np":40}"#).unwrap();
+    let e = cli::optimizer(p.to_str().unwrap()).unwrap_err().to_string();
+    assert!(
+        e.contains("de.json") && e.contains("duplicate key `np`"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

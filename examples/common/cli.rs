@@ -15,6 +15,12 @@ use std::process::ExitCode;
 pub fn optimizer(arg: &str) -> metapf::Result<Option<Box<dyn WeightOptimizer>>> {
     let looks_like_file = [".toml", ".json"].iter().any(|e| arg.ends_with(e));
     let opt = if looks_like_file || Path::new(arg).is_file() {
+        if arg.ends_with(".json")
+            && let Ok(text) = std::fs::read_to_string(arg)
+        {
+            // TOML refuses a key given twice; JSON readers take the last
+            no_duplicate_keys(&text).map_err(|e| metapf::Error::file(arg, e))?;
+        }
         // every error of the reader names the file (and the field)
         config::from_file(arg)?
     } else {
@@ -90,4 +96,75 @@ pub fn course_has_length(log: &metapf::slam::log::SlamLog, map: &str) -> metapf:
         ));
     }
     Ok(())
+}
+
+/// Refuses a JSON text in which an object repeats a key (serde_json would
+/// silently keep the last value); the error names the key. Text that is
+/// not JSON passes (the reader reports that).
+pub fn no_duplicate_keys(text: &str) -> Result<(), String> {
+    use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
+    struct Check(String);
+    impl<'de> Visitor<'de> for Check {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("any JSON value")
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+            let mut seen = std::collections::BTreeSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let path = if self.0.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{}.{key}", self.0)
+                };
+                if !seen.insert(key) {
+                    return Err(serde::de::Error::custom(format!(
+                        "duplicate key `{path}` (JSON readers keep the last value silently)"
+                    )));
+                }
+                map.next_value_seed(Seed(path))?;
+            }
+            Ok(())
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let mut i = 0;
+            while seq
+                .next_element_seed(Seed(format!("{}[{i}]", self.0)))?
+                .is_some()
+            {
+                i += 1;
+            }
+            Ok(())
+        }
+        fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_str<E>(self, _: &str) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_unit<E>(self) -> Result<(), E> {
+            Ok(())
+        }
+    }
+    struct Seed(String);
+    impl<'de> serde::de::DeserializeSeed<'de> for Seed {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_any(Check(self.0))
+        }
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    match serde::de::DeserializeSeed::deserialize(Seed(String::new()), &mut de) {
+        Err(e) if e.to_string().contains("duplicate key") => Err(e.to_string()),
+        _ => Ok(()),
+    }
 }

@@ -14,7 +14,7 @@ use metapf::optim::WeightOptimizer;
 use metapf::{Error, Result};
 use serde::Deserialize;
 use std::collections::BTreeSet;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
 pub const BUILTIN: [(&str, &str); 8] = [
@@ -213,7 +213,7 @@ struct RawExperiment {
     name: String,
     #[serde(default)]
     description: String,
-    #[serde(default = "default_seed")]
+    #[serde(default = "default_seed", deserialize_with = "seed_value")]
     seed: u64,
     runs: usize,
     particles: Vec<usize>,
@@ -232,6 +232,58 @@ struct RawExperiment {
 fn default_seed() -> u64 {
     1
 }
+
+/// A seed: a TOML integer (0 to 2⁶³ − 1), or a string holding any `u64`
+/// (TOML integers stop at 2⁶³ − 1; the command line's `--seed` takes any).
+fn seed_value<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<u64, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Seed {
+        Int(i64),
+        Text(String),
+    }
+    match Seed::deserialize(d)? {
+        Seed::Int(i) => u64::try_from(i).map_err(|_| {
+            serde::de::Error::custom(format!(
+                "{i} is negative; a seed is 0 to 18446744073709551615"
+            ))
+        }),
+        Seed::Text(t) => t.trim().parse::<u64>().map_err(|e| {
+            serde::de::Error::custom(format!(
+                "`{t}` is not a seed ({e}); a seed is 0 to 18446744073709551615"
+            ))
+        }),
+    }
+}
+
+/// A message shortened for the terminal: each line at most
+/// [`MESSAGE_LINE`] characters, at most [`MESSAGE_LINES`] lines (a TOML
+/// error quotes its line, which may be megabytes long).
+pub fn clip_message(text: &str) -> String {
+    let mut out: Vec<String> = text
+        .lines()
+        .take(MESSAGE_LINES)
+        .map(|l| {
+            let n = l.chars().count();
+            if n > MESSAGE_LINE {
+                let head: String = l.chars().take(MESSAGE_LINE).collect();
+                format!("{head}… ({} more characters)", n - MESSAGE_LINE)
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    let lines = text.lines().count();
+    if lines > MESSAGE_LINES {
+        out.push(format!("… ({} more lines)", lines - MESSAGE_LINES));
+    }
+    out.join("\n")
+}
+
+/// See [`clip_message`].
+pub const MESSAGE_LINE: usize = 200;
+/// See [`clip_message`].
+pub const MESSAGE_LINES: usize = 20;
 fn default_map() -> String {
     "builtin".into()
 }
@@ -332,9 +384,14 @@ impl Experiment {
             } else {
                 "does not exist"
             };
+            let note = if field == "map" && matches!(self.source, ConfigSource::File(_)) {
+                " (a relative `map` is taken from the config file's folder)"
+            } else {
+                ""
+            };
             return Err(Error::config(
                 field,
-                format!("map file `{}` {why}", p.display()),
+                format!("map file `{}` {why}{note}", p.display()),
             ));
         }
         Ok(())
@@ -347,9 +404,19 @@ impl Experiment {
         overrides: &Overrides,
     ) -> Result<Experiment> {
         let table: toml::Table = toml::from_str(text).map_err(|e| {
+            let msg = e.to_string();
+            let hint = if msg.contains("too large") {
+                "\n(TOML integers stop at 9223372036854775807; write a larger seed as a string, \
+                 e.g. `seed = \"18446744073709551615\"`; --seed takes any)"
+            } else {
+                ""
+            };
             Error::file(
                 source.label(),
-                format!("not a valid experiment config: {e}"),
+                format!(
+                    "not a valid experiment config: {}{hint}",
+                    clip_message(&msg)
+                ),
             )
         })?;
         let raw: RawExperiment = from_table(table, "")?;
@@ -364,9 +431,18 @@ impl Experiment {
         )?;
         counts(&raw.particles, "particles")?;
         nonempty(&raw.name, "name")?;
-        let map = match overrides.map.as_deref().unwrap_or(&raw.map) {
-            "builtin" => MapSource::Builtin,
-            p => MapSource::File(PathBuf::from(p)),
+        let map = match (overrides.map.as_deref(), raw.map.as_str()) {
+            (Some("builtin"), _) | (None, "builtin") => MapSource::Builtin,
+            // --map: relative to the working directory
+            (Some(p), _) => MapSource::File(PathBuf::from(p)),
+            // the config's `map`: relative to the config file's folder
+            (None, p) => MapSource::File(match &source {
+                ConfigSource::File(cfg) if Path::new(p).is_relative() => cfg
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .map_or_else(|| PathBuf::from(p), |d| d.join(p)),
+                _ => PathBuf::from(p),
+            }),
         };
         let mut sim_overrides = raw.sim;
         let sim_preset = match sim_overrides.remove("preset") {
@@ -404,10 +480,17 @@ impl Experiment {
         for (i, a) in raw.algorithms.into_iter().enumerate() {
             let f = |k: &str| format!("algorithms[{i}].{k}");
             nonempty(&a.name, &f("name"))?;
-            if !names.insert(a.name.clone()) {
+            check_name(&a.name, &f("name"))?;
+            // names that differ only in whitespace are one name
+            let key = a.name.split_whitespace().collect::<Vec<_>>().join(" ");
+            if !names.insert(key) {
                 return Err(Error::config(
                     f("name"),
-                    format!("duplicate algorithm name `{}`", a.name),
+                    format!(
+                        "duplicate algorithm name `{}` (names are compared with runs of \
+                         whitespace as one space)",
+                        a.name
+                    ),
                 ));
             }
             let particles = a.particles.unwrap_or_else(|| raw.particles.clone());
@@ -583,6 +666,28 @@ fn positive(v: usize, field: &str) -> Result<()> {
     }
 }
 
+/// An algorithm name goes into table cells, file rows and seeds: no `|`
+/// (it splits a Markdown cell), no control character (a newline breaks a
+/// row), no leading or trailing whitespace.
+fn check_name(s: &str, field: &str) -> Result<()> {
+    if let Some(c) = s.chars().find(|c| *c == '|' || c.is_control()) {
+        return Err(Error::config(
+            field,
+            format!(
+                "{:?} contains {:?}, which breaks the Markdown tables; use another character",
+                s, c
+            ),
+        ));
+    }
+    if s.trim() != s {
+        return Err(Error::config(
+            field,
+            format!("{s:?} has leading or trailing whitespace"),
+        ));
+    }
+    Ok(())
+}
+
 fn nonempty(s: &str, field: &str) -> Result<()> {
     if s.trim().is_empty() {
         Err(Error::config(field, "must not be empty"))
@@ -670,7 +775,10 @@ pub fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table, field: &st
         // toml appends the keys (`in `sim``) on lines of their own; the path
         // says that, so the first line is kept
         let message = e.into_inner().message().to_string();
-        Error::config(path, message.lines().next().unwrap_or_default())
+        Error::config(
+            path,
+            clip_message(message.lines().next().unwrap_or_default()),
+        )
     })
 }
 

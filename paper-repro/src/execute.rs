@@ -41,7 +41,10 @@ pub struct Prepared<'e> {
 pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
     let map = match &exp.map {
         MapSource::Builtin => Map::builtin(),
-        MapSource::File(p) => Map::load(p)?,
+        MapSource::File(p) => {
+            check_mat_version(p)?;
+            Map::load(p)?
+        }
     };
     let map_data = MapData {
         source: exp.map.label(),
@@ -54,6 +57,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
     merge_tables(&mut table, exp.sim_overrides.clone());
     let sim: SimConfig = from_table(table, "sim")?;
     sim.validate().map_err(|e| prefix(e, "sim", ""))?;
+    check_variances(&sim)?;
 
     let mut filters = Vec::with_capacity(exp.algorithms.len());
     for (i, a) in exp.algorithms.iter().enumerate() {
@@ -102,6 +106,59 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
     }
     check_selection_phases(&p, log0.observation_epochs())?;
     Ok(p)
+}
+
+/// Refuses a MATLAB v7.3 `.mat` (an HDF5 file, which the MAT reader does
+/// not read) with what to do, instead of a parser's message.
+fn check_mat_version(path: &std::path::Path) -> Result<()> {
+    use std::io::Read;
+    let mut head = [0u8; 128];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut head))
+        .unwrap_or(0);
+    let text = String::from_utf8_lossy(&head[..n]);
+    if text.starts_with("MATLAB 7.3 MAT-file") || text.contains("HDF5 schema") {
+        return Err(Error::file(
+            path.display().to_string(),
+            "is a MATLAB v7.3 MAT-file (HDF5), which paper-repro cannot read: save it as \
+             version 7 or older (`save(file, 'lm', 'wp', '-v7')` in MATLAB) or as \
+             NAME_landmarks.csv with NAME_waypoints.csv",
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a noise standard deviation whose variance is below the smallest
+/// normal `f64` (it would make Q or R singular in the first job): the field
+/// and the value are named.
+fn check_variances(sim: &SimConfig) -> Result<()> {
+    for (field, sigma, var) in [
+        ("sim.sigma_v", sim.sigma_v, sim.sigma_v * sim.sigma_v),
+        (
+            "sim.sigma_g_deg",
+            sim.sigma_g_deg,
+            sim.sigma_g_deg.to_radians().powi(2),
+        ),
+        ("sim.sigma_r", sim.sigma_r, sim.sigma_r * sim.sigma_r),
+        (
+            "sim.sigma_b_deg",
+            sim.sigma_b_deg,
+            sim.sigma_b_deg.to_radians().powi(2),
+        ),
+    ] {
+        if sigma > 0.0 && var < f64::MIN_POSITIVE {
+            return Err(Error::config(
+                field,
+                format!(
+                    "{sigma:e} is so small that its variance ({var:e}) is below the smallest \
+                     normal number ({:e}), which makes the noise covariance singular; use at \
+                     least 1e-150",
+                    f64::MIN_POSITIVE
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The machine's physical memory (bytes): Linux's `MemTotal`; elsewhere

@@ -92,13 +92,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     if !twice.is_empty() {
         return Err(Error::config(
             "DIR",
-            format!("shards given more than once: {}", twice.join(", ")),
+            format!("shards given more than once: {}", list(&twice)),
         ));
     }
     if !missing.is_empty() {
         return Err(Error::config(
             "DIR",
-            format!("missing shards: {}", missing.join(", ")),
+            format!("missing shards: {}", list(&missing)),
         ));
     }
     infos.sort_by_key(|i| i.shard);
@@ -141,6 +141,27 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         Err(e) => Err(staging.fail(e)),
     }
 }
+
+/// The first [`LISTED`] items, then how many more.
+fn list(items: &[String]) -> String {
+    let mut s = items
+        .iter()
+        .take(LISTED)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ");
+    if items.len() > LISTED {
+        s += &format!(
+            " and {} more ({} in all)",
+            items.len() - LISTED,
+            items.len()
+        );
+    }
+    s
+}
+
+/// How many shards a message lists.
+const LISTED: usize = 10;
 
 /// Refuses an `out` that is one of `dirs`, inside one, or contains one
 /// (replacing it would destroy an input).

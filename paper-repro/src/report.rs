@@ -504,14 +504,30 @@ fn run_information(s: &mut String, exp: &Experiment, infos: &[RunInfo], records:
     );
     if infos.len() == 1 && infos[0].shard.is_none() {
         let i = &infos[0];
-        let _ = writeln!(
-            s,
-            "- Total wall time: {:.1} s ({:.2} min) for {} jobs on {} threads.",
-            i.elapsed_s,
-            i.elapsed_s / 60.0,
-            i.jobs_run,
-            i.threads
-        );
+        if i.jobs_resumed > 0 {
+            let _ = writeln!(
+                s,
+                "- Wall time of the last invocation (`--resume`): {:.1} s ({:.2} min) for the {} \
+                 of {} jobs it ran on {} threads; the other {} were run by an earlier, \
+                 interrupted invocation, whose wall time is not recorded (the per-run filter \
+                 times below cover every job).",
+                i.elapsed_s,
+                i.elapsed_s / 60.0,
+                i.jobs_run - i.jobs_resumed,
+                i.jobs_run,
+                i.threads,
+                i.jobs_resumed
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "- Total wall time: {:.1} s ({:.2} min) for {} jobs on {} threads.",
+                i.elapsed_s,
+                i.elapsed_s / 60.0,
+                i.jobs_run,
+                i.threads
+            );
+        }
         if let Some(c) = i.cpu_s {
             let _ = writeln!(
                 s,
@@ -535,8 +551,16 @@ fn run_information(s: &mut String, exp: &Experiment, infos: &[RunInfo], records:
                 let host = i.machine.host.as_deref().unwrap_or("?");
                 let _ = writeln!(
                     s,
-                    "  - shard {k}/{n}: {} jobs, {:.1} s wall, {} CPU, {} threads (host `{host}`)",
+                    "  - shard {k}/{n}: {} jobs{}, {:.1} s wall, {} CPU, {} threads (host `{host}`)",
                     i.jobs_run,
+                    if i.jobs_resumed > 0 {
+                        format!(
+                            " ({} of them by an earlier invocation; the times are the last one's)",
+                            i.jobs_resumed
+                        )
+                    } else {
+                        String::new()
+                    },
                     i.elapsed_s,
                     i.cpu_s.map(|c| format!("{c:.1} s")).unwrap_or("? s".into()),
                     i.threads

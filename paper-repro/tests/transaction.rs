@@ -91,6 +91,12 @@ fn case1_an_io_error_at_the_final_write_keeps_every_finished_run() {
     assert_eq!((i.jobs_run, i.jobs_resumed), (total, total));
     manifest::verify(&out).unwrap();
     assert!(!staging.exists());
+    // the report says the wall time is the last invocation's
+    let report = read(&out.join("REPORT.md"));
+    assert!(
+        report.contains("earlier, interrupted invocation"),
+        "no resume note"
+    );
 }
 
 /// Case 2: a directory holding a file named `manifest.json` is not an

@@ -38,7 +38,9 @@ pub fn read<const N: usize>(path: &Path, columns: [&str; N]) -> Result<Vec<Row<N
             "line {line}: not text (invalid UTF-8 at byte {at})"
         ))
     })?;
-    let rows = parse(&text, columns).map_err(ferr)?;
+    // a byte-order mark (some editors write one) is not data
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let rows = parse(text, columns).map_err(ferr)?;
     if rows.is_empty() {
         return Err(ferr(format!(
             "no data rows (the file is empty), expected {N} columns ({})",
@@ -107,6 +109,17 @@ mod tests {
     use super::*;
 
     const COLS: [&str; 3] = ["t", "a", "b"];
+
+    #[test]
+    fn a_byte_order_mark_is_not_data() {
+        let dir = std::env::temp_dir().join(format!("metapf-table-bom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("bom.dat");
+        std::fs::write(&p, "\u{feff}1 2 3\n2 4 5\n").unwrap();
+        let rows = read(&p, COLS).unwrap();
+        assert_eq!(rows[0].values, [1.0, 2.0, 3.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn parses_rows_and_skips_blank_lines() {
