@@ -305,18 +305,16 @@ fn check_selection_phases(p: &Prepared<'_>, n: usize) -> Result<()> {
                     ),
                 ));
             }
-            Some("filter-steps") => {
-                if phase as usize >= n {
-                    return Err(Error::config(
-                        field,
-                        format!(
-                            "{phase} filter steps is not shorter than a run: the simulated run 0 \
-                             has {n} observation epochs (at most {n} optimiser calls), so the \
-                             phase never ends and no strategy would ever be selected (make it \
-                             shorter, or 0 to switch selection off)"
-                        ),
-                    ));
-                }
+            Some("filter-steps") if phase as usize >= n => {
+                return Err(Error::config(
+                    field,
+                    format!(
+                        "{phase} filter steps is not shorter than a run: the simulated run 0 \
+                         has {n} observation epochs (at most {n} optimiser calls), so the \
+                         phase never ends and no strategy would ever be selected (make it \
+                         shorter, or 0 to switch selection off)"
+                    ),
+                ));
             }
             _ => {}
         }

@@ -430,10 +430,9 @@ impl Ekf {
             }
         }
         self.update_with(&associated, mode)?;
-        let mut next = self.ids.iter().max().map_or(0, |m| m + 1);
-        for zi in &new {
-            self.augment(next, zi)?;
-            next += 1;
+        let first = self.ids.iter().max().map_or(0, |m| m + 1);
+        for (id, zi) in (first..).zip(&new) {
+            self.augment(id, zi)?;
         }
         Ok(new.len())
     }
