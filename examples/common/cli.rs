@@ -15,6 +15,12 @@ use std::process::ExitCode;
 pub fn optimizer(arg: &str) -> metapf::Result<Option<Box<dyn WeightOptimizer>>> {
     let looks_like_file = [".toml", ".json"].iter().any(|e| arg.ends_with(e));
     let opt = if looks_like_file || Path::new(arg).is_file() {
+        if arg.ends_with(".json")
+            && let Ok(text) = std::fs::read_to_string(arg)
+        {
+            // TOML refuses a key given twice; JSON readers take the last
+            no_duplicate_keys(&text).map_err(|e| metapf::Error::file(arg, e))?;
+        }
         // every error of the reader names the file (and the field)
         config::from_file(arg)?
     } else {
@@ -42,5 +48,123 @@ pub fn positive(s: &str) -> Result<usize, String> {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("`{s}` is not a count: {e}")),
+    }
+}
+
+/// The machine's physical memory (bytes): Linux's `MemTotal`; elsewhere
+/// 1 TiB (so only absurd sizes are refused).
+pub fn machine_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("MemTotal:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(1 << 40, |kb| kb * 1024)
+}
+
+/// Refuses a size before anything is allocated when its estimated memory
+/// (a lower bound, `bytes`; `why` says how it was estimated) is more than
+/// the machine has: the error names the option and both amounts.
+pub fn fits(option: &str, value: u128, bytes: u128, why: &str) -> metapf::Result<()> {
+    let have = machine_memory() as u128;
+    if bytes > have {
+        return Err(metapf::Error::config(
+            option,
+            format!(
+                "{value} needs at least {:.1} GB of memory ({why}), more than this machine's {:.1} GB",
+                bytes as f64 / 1e9,
+                have as f64 / 1e9
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a simulated course with no control step (every waypoint at the
+/// start point): every metric of a run on it would be undefined.
+pub fn course_has_length(log: &metapf::slam::log::SlamLog, map: &str) -> metapf::Result<()> {
+    if log.control_steps() == 0 {
+        return Err(metapf::Error::config(
+            "--map",
+            format!(
+                "`{map}`: the course has no length: every waypoint is within reach of the start \
+                 point (0, 0), so the run ends before its first control step and every metric \
+                 would be undefined; give waypoints away from the start"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a JSON text in which an object repeats a key (serde_json would
+/// silently keep the last value); the error names the key. Text that is
+/// not JSON passes (the reader reports that).
+pub fn no_duplicate_keys(text: &str) -> Result<(), String> {
+    use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
+    struct Check(String);
+    impl<'de> Visitor<'de> for Check {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("any JSON value")
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+            let mut seen = std::collections::BTreeSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let path = if self.0.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{}.{key}", self.0)
+                };
+                if !seen.insert(key) {
+                    return Err(serde::de::Error::custom(format!(
+                        "duplicate key `{path}` (JSON readers keep the last value silently)"
+                    )));
+                }
+                map.next_value_seed(Seed(path))?;
+            }
+            Ok(())
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let mut i = 0;
+            while seq
+                .next_element_seed(Seed(format!("{}[{i}]", self.0)))?
+                .is_some()
+            {
+                i += 1;
+            }
+            Ok(())
+        }
+        fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_str<E>(self, _: &str) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_unit<E>(self) -> Result<(), E> {
+            Ok(())
+        }
+    }
+    struct Seed(String);
+    impl<'de> serde::de::DeserializeSeed<'de> for Seed {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_any(Check(self.0))
+        }
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    match serde::de::DeserializeSeed::deserialize(Seed(String::new()), &mut de) {
+        Err(e) if e.to_string().contains("duplicate key") => Err(e.to_string()),
+        _ => Ok(()),
     }
 }

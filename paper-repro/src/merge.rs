@@ -10,7 +10,7 @@
 use crate::config::{ConfigSource, Experiment};
 use crate::jobs::{job_list, order_series, place};
 use crate::manifest::{self, MANIFEST, Manifest};
-use crate::output::Staging;
+use crate::output::{Kind, Staging};
 use crate::record::{
     RunInfo, RunRecord, Series, io_err, read_json, read_jsonl_lines, write_json, write_lines,
 };
@@ -92,13 +92,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     if !twice.is_empty() {
         return Err(Error::config(
             "DIR",
-            format!("shards given more than once: {}", twice.join(", ")),
+            format!("shards given more than once: {}", list(&twice)),
         ));
     }
     if !missing.is_empty() {
         return Err(Error::config(
             "DIR",
-            format!("missing shards: {}", missing.join(", ")),
+            format!("missing shards: {}", list(&missing)),
         ));
     }
     infos.sort_by_key(|i| i.shard);
@@ -125,9 +125,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     let mut identity = first.clone();
     identity.shard = None;
     identity.jobs_run = records.len();
-    let staging = Staging::begin(out, &identity, false)?;
+    let staging = Staging::begin(out, &identity, Kind::Merge, false)?;
     let written = (|| {
-        let dir = &staging.dir;
+        let dir = &staging.files;
         write_lines(&dir.join("runs.jsonl"), &records)?;
         write_lines(&dir.join("series.jsonl"), &series)?;
         write_json(&dir.join("shards.json"), &infos)?;
@@ -138,12 +138,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
             staging.commit()?;
             Ok(records.len())
         }
-        Err(e) => {
-            staging.abandon();
-            Err(e)
-        }
+        Err(e) => Err(staging.fail(e)),
     }
 }
+
+/// The first [`LISTED`] items, then how many more.
+fn list(items: &[String]) -> String {
+    let mut s = items
+        .iter()
+        .take(LISTED)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ");
+    if items.len() > LISTED {
+        s += &format!(
+            " and {} more ({} in all)",
+            items.len() - LISTED,
+            items.len()
+        );
+    }
+    s
+}
+
+/// How many shards a message lists.
+const LISTED: usize = 10;
 
 /// Refuses an `out` that is one of `dirs`, inside one, or contains one
 /// (replacing it would destroy an input).
