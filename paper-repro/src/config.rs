@@ -147,6 +147,23 @@ pub struct AlgorithmSpec {
     pub description: Option<String>,
 }
 
+impl AlgorithmSpec {
+    /// Whether the filter has no particles (its particle count is a dummy).
+    pub fn particle_free(&self) -> bool {
+        matches!(self.filter.as_str(), "ekf-slam" | "smoother")
+    }
+
+    /// The particle count as shown in a table (`""`, rendered "—", for a
+    /// filter without particles).
+    pub fn particles_label(&self, particles: usize) -> String {
+        if self.particle_free() {
+            String::new()
+        } else {
+            particles.to_string()
+        }
+    }
+}
+
 /// Which runs Figs. 2–4 show.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FigureSpec {

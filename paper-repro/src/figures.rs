@@ -198,7 +198,7 @@ pub fn write_all(
         .filter(|(_, c)| !c.is_empty())
         .map(|(&(a, p), c)| {
             let spec = &exp.algorithms[a];
-            let n = crate::floors::particles_label(spec, p);
+            let n = spec.particles_label(p);
             let floor = if crate::floors::is_floor(spec, p) {
                 " [floor]"
             } else {

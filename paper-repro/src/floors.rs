@@ -9,45 +9,17 @@
 //! posterior mean, approached by very many particles).
 
 use crate::config::{AlgorithmSpec, Experiment};
-use crate::record::RunRecord;
 use crate::stats::Summary;
-use crate::tables::{self, Cells, Metric};
+use crate::tables::{self, Cells, Metric, root_mean_square};
 use std::fmt::Write;
 
 /// Plain FastSLAM 2.0 with at least this many particles is a floor.
 pub const FLOOR_PARTICLES: usize = 1000;
 
-/// Whether the filter has no particles (its particle count is a dummy).
-pub fn particle_free(spec: &AlgorithmSpec) -> bool {
-    matches!(spec.filter.as_str(), "ekf-slam" | "smoother")
-}
-
 /// Whether cell `(spec, particles)` is a floor.
 pub fn is_floor(spec: &AlgorithmSpec, particles: usize) -> bool {
-    particle_free(spec)
+    spec.particle_free()
         || (spec.filter == "fastslam2" && spec.optimizer.is_none() && particles >= FLOOR_PARTICLES)
-}
-
-/// The particle count as shown in a table (`""`, rendered "—", for a
-/// filter without particles).
-pub fn particles_label(spec: &AlgorithmSpec, particles: usize) -> String {
-    if particle_free(spec) {
-        String::new()
-    } else {
-        particles.to_string()
-    }
-}
-
-/// `sqrt(mean MSE)` of a cell (MSE = RMSE² of a run) with its 95 % CI: the
-/// Student-t CI of the mean of the squares, mapped through the (monotone)
-/// square root, the lower end clamped at 0.
-pub fn root_mean_square(cell: &[&RunRecord], metric: Metric) -> Option<(f64, Option<(f64, f64)>)> {
-    let sq: Vec<f64> = cell.iter().map(|r| metric.of(r).powi(2)).collect();
-    let s = Summary::of(&sq)?;
-    Some((
-        s.mean.sqrt(),
-        s.ci_bounds().map(|(l, h)| (l.max(0.0).sqrt(), h.sqrt())),
-    ))
 }
 
 /// The two-sided 95 % band of the mean of `runs` independent χ²(3) values
@@ -74,7 +46,7 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "## Verdict (generated from the measured numbers)\n");
     let name = |a: usize| exp.algorithms[a].name.as_str();
-    let label = |a: usize, p: usize| match particles_label(&exp.algorithms[a], p) {
+    let label = |a: usize, p: usize| match exp.algorithms[a].particles_label(p) {
         l if l.is_empty() || name(a).contains(&l) => name(a).to_string(),
         l => format!("{} ({l})", name(a)),
     };

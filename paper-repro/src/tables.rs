@@ -142,7 +142,7 @@ fn f6(x: Option<f64>) -> String {
 
 /// Table 2 (`Metric::RobotRmse`) or Table 3 (`Metric::LandmarkRmse`): mean,
 /// std and 95 % CI over the runs, the paper's value, the ratio ours/paper,
-/// and `sqrt(mean MSE)` with its CI ([`crate::floors::root_mean_square`]).
+/// and `sqrt(mean MSE)` with its CI ([`root_mean_square`]).
 /// Floors (EKF-SLAM, the smoother, FastSLAM 2.0 with ≥ 1000 particles) are
 /// rows like the others; a filter without particles shows none.
 /// `markdown` selects 4-decimal cells (else 6 for CSV).
@@ -181,11 +181,11 @@ pub fn rmse_table(exp: &Experiment, cells: &Cells<'_>, metric: Metric, markdown:
         let s = summarize(cell, metric);
         let paper = metric.paper(exp, a, p);
         let ci = s.and_then(|s| s.ci_bounds());
-        let rms = crate::floors::root_mean_square(cell, metric);
+        let rms = root_mean_square(cell, metric);
         let rci = rms.and_then(|r| r.1);
         rows.push(vec![
             exp.algorithms[a].name.clone(),
-            crate::floors::particles_label(&exp.algorithms[a], p),
+            exp.algorithms[a].particles_label(p),
             cell.len().to_string(),
             fmt(s.map(|s| s.mean)),
             fmt(s.and_then(|s| s.std)),
@@ -321,7 +321,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
             .collect();
         rows.push(vec![
             exp.algorithms[a].name.clone(),
-            crate::floors::particles_label(&exp.algorithms[a], p),
+            exp.algorithms[a].particles_label(p),
             cell.len().to_string(),
             fmt(r.map(|s| s.mean)),
             fmt(r.and_then(|s| s.ci95)),
@@ -387,4 +387,16 @@ pub fn write_all(dir: &Path, exp: &Experiment, records: &[RunRecord]) -> Result<
         &dir.join(format!("{stem}.md")),
         &summary_table(exp, &c, true).markdown(),
     )
+}
+
+/// `sqrt(mean MSE)` of a cell (MSE = RMSE² of a run) with its 95 % CI: the
+/// Student-t CI of the mean of the squares, mapped through the (monotone)
+/// square root, the lower end clamped at 0.
+pub fn root_mean_square(cell: &[&RunRecord], metric: Metric) -> Option<(f64, Option<(f64, f64)>)> {
+    let sq: Vec<f64> = cell.iter().map(|r| metric.of(r).powi(2)).collect();
+    let s = Summary::of(&sq)?;
+    Some((
+        s.mean.sqrt(),
+        s.ci_bounds().map(|(l, h)| (l.max(0.0).sqrt(), h.sqrt())),
+    ))
 }

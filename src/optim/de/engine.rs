@@ -397,7 +397,7 @@ impl DeEngine {
     }
 
     /// When `pop` is a fixed point of every later generation (see
-    /// [`RunStats`]): the strategy they would all use, and the evaluations
+    /// [`crate::optim::Generation`]): the strategy they would all use, and the evaluations
     /// each would spend.
     fn fixed_point(&self, st: &mut DeState, pop: &SearchPopulation) -> Option<(usize, usize)> {
         let s = match self.plan {

@@ -2,7 +2,7 @@
 //! ([`DeConfig`], type `de`) and multi-strategy DE ([`MdeConfig`], type
 //! `mde`), both run by the one [`DeEngine`].
 //!
-//! The algorithm, as fixed by the design notes and the paper:
+//! The algorithm, as fixed by the paper and docs/design.md:
 //! - initialisation, eq. 9: uniform in `[x^L, x^U]`; a per-particle
 //!   population starts from the particle itself plus `NP − 1` such draws, a
 //!   particle-set population is the particles themselves;
