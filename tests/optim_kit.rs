@@ -172,6 +172,43 @@ fn keep_if_no_worse(pop: &mut SearchPopulation, i: usize, u: &[f64], fu: f64) {
     }
 }
 
+/// The `Engine` of an optimiser with one trial per row: for each row `i`,
+/// `$trial` writes the trial into `u` (with `$s` the configuration), and
+/// the trial replaces the row when it is no worse. Engines 2, 3, 4 and 6
+/// differ only there; 1 and 5 are written out in full.
+macro_rules! one_trial_engine {
+    ($t:ident, |$s:ident, $pop:ident, $i:ident, $u:ident, $rng:ident| $trial:block) => {
+        impl Engine for $t {
+            type State = Vec<f64>;
+            type Extra = ();
+            fn population_size(&self) -> usize {
+                self.np
+            }
+            fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
+                Ok(vec![0.0; pop.d])
+            }
+            fn step<O: PopulationObjective + ?Sized>(
+                &self,
+                u: &mut Vec<f64>,
+                pop: &mut SearchPopulation,
+                obj: &mut O,
+                rng: &mut Rng,
+            ) -> Generation {
+                for i in 0..pop.np {
+                    {
+                        let ($s, $pop, $i, $u, $rng) = (self, &*pop, i, &mut u[..], &mut *rng);
+                        $trial
+                    }
+                    let fu = obj.evaluate(i, u);
+                    keep_if_no_worse(pop, i, u, fu);
+                }
+                Generation::spent(pop.np)
+            }
+            fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
+        }
+    };
+}
+
 // 1. Two (1+1)-ES candidates per row, the better one kept; broken: the
 //    generation reports NP evaluations instead of 2·NP.
 optimiser!(TwoCandidates, "kit-two-candidates");
@@ -213,108 +250,41 @@ impl Engine for TwoCandidates {
 // 2. A (1+1)-ES; broken: the step is taken as it is, no repair, no wrap.
 optimiser!(Unrepaired, "kit-unrepaired");
 
-impl Engine for Unrepaired {
-    type State = Vec<f64>;
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        self.np
+one_trial_engine!(Unrepaired, |this, pop, i, u, rng| {
+    if this.bug {
+        es_trial(pop, i, u, rng, |u, _, _, _, _, _| u);
+    } else {
+        es_trial(pop, i, u, rng, repair_gene);
     }
-    fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
-        Ok(vec![0.0; pop.d])
-    }
-    fn step<O: PopulationObjective + ?Sized>(
-        &self,
-        u: &mut Vec<f64>,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-    ) -> Generation {
-        for i in 0..pop.np {
-            if self.bug {
-                es_trial(pop, i, u, rng, |u, _, _, _, _, _| u);
-            } else {
-                es_trial(pop, i, u, rng, repair_gene);
-            }
-            let fu = obj.evaluate(i, u);
-            keep_if_no_worse(pop, i, u, fu);
-        }
-        Generation::spent(pop.np)
-    }
-    fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
-}
+});
 
 // 3. DE/rand/1/bin; broken: mutant genes are clamped into the box
 //    (`clamp_gene`) instead of repaired by eq. 16.
 optimiser!(Clamping, "kit-clamping");
 
-impl Engine for Clamping {
-    type State = Vec<f64>;
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        self.np
+one_trial_engine!(Clamping, |this, pop, i, u, rng| {
+    if this.bug {
+        de_trial(pop, i, u, rng, |v, _, lo, hi, a, _| {
+            clamp_gene(v, lo, hi, a).0
+        });
+    } else {
+        de_trial(pop, i, u, rng, repair_gene);
     }
-    fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
-        Ok(vec![0.0; pop.d])
-    }
-    fn step<O: PopulationObjective + ?Sized>(
-        &self,
-        u: &mut Vec<f64>,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-    ) -> Generation {
-        for i in 0..pop.np {
-            if self.bug {
-                de_trial(pop, i, u, rng, |v, _, lo, hi, a, _| {
-                    clamp_gene(v, lo, hi, a).0
-                });
-            } else {
-                de_trial(pop, i, u, rng, repair_gene);
-            }
-            let fu = obj.evaluate(i, u);
-            keep_if_no_worse(pop, i, u, fu);
-        }
-        Generation::spent(pop.np)
-    }
-    fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
-}
+});
 
 // 4. DE/rand/1/bin; broken: only the angle (the heading) is repaired, the
 //    real genes are taken as the mutant gives them.
 optimiser!(HeadingOnly, "kit-heading-only");
 
-impl Engine for HeadingOnly {
-    type State = Vec<f64>;
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
-        Ok(vec![0.0; pop.d])
-    }
-    fn step<O: PopulationObjective + ?Sized>(
-        &self,
-        u: &mut Vec<f64>,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-    ) -> Generation {
-        let bug = self.bug;
-        for i in 0..pop.np {
-            de_trial(pop, i, u, rng, |v, x, lo, hi, a, rng| {
-                if bug && !a {
-                    v
-                } else {
-                    repair_gene(v, x, lo, hi, a, rng)
-                }
-            });
-            let fu = obj.evaluate(i, u);
-            keep_if_no_worse(pop, i, u, fu);
+one_trial_engine!(HeadingOnly, |this, pop, i, u, rng| {
+    de_trial(pop, i, u, rng, |v, x, lo, hi, a, rng| {
+        if this.bug && !a {
+            v
+        } else {
+            repair_gene(v, x, lo, hi, a, rng)
         }
-        Generation::spent(pop.np)
-    }
-    fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
-}
+    });
+});
 
 // 5. A (1+1)-ES; broken: an accepted trial's genome is stored but its
 //    objective is not (the row keeps the objective of the genome before).
@@ -357,41 +327,18 @@ impl Engine for StaleObjective {
 //    repaired angle is stored as it is, not wrapped to (-π, π].
 optimiser!(Unwrapped, "kit-unwrapped");
 
-impl Engine for Unwrapped {
-    type State = Vec<f64>;
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
-        Ok(vec![0.0; pop.d])
-    }
-    fn step<O: PopulationObjective + ?Sized>(
-        &self,
-        u: &mut Vec<f64>,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-    ) -> Generation {
-        let bug = self.bug;
-        for i in 0..pop.np {
-            es_trial(pop, i, u, rng, |u, x, lo, hi, a, rng| {
-                let r = repair_eq16(
-                    unwrap_to_box(u, lo, hi, a),
-                    unwrap_to_box(x, lo, hi, a),
-                    lo,
-                    hi,
-                    rng,
-                );
-                if bug { r } else { store_gene(r, a) }
-            });
-            let fu = obj.evaluate(i, u);
-            keep_if_no_worse(pop, i, u, fu);
-        }
-        Generation::spent(pop.np)
-    }
-    fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
-}
+one_trial_engine!(Unwrapped, |this, pop, i, u, rng| {
+    es_trial(pop, i, u, rng, |u, x, lo, hi, a, rng| {
+        let r = repair_eq16(
+            unwrap_to_box(u, lo, hi, a),
+            unwrap_to_box(x, lo, hi, a),
+            lo,
+            hi,
+            rng,
+        );
+        if this.bug { r } else { store_gene(r, a) }
+    });
+});
 
 /// Asserts that `msg` names a particle, a gene where `gene`, and none of
 /// the other faults.
