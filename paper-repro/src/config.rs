@@ -683,15 +683,15 @@ fn positive(v: usize, field: &str) -> Result<()> {
     }
 }
 
-/// An algorithm name goes into table cells, file rows and seeds: no `|`
-/// (it splits a Markdown cell), no control character (a newline breaks a
-/// row), no leading or trailing whitespace.
+/// An algorithm name goes into table cells, file rows and seeds: no
+/// control character (a newline breaks a row), no leading or trailing
+/// whitespace. A `|` is escaped in Markdown cells ([`crate::tables::md_cell`]).
 fn check_name(s: &str, field: &str) -> Result<()> {
-    if let Some(c) = s.chars().find(|c| *c == '|' || c.is_control()) {
+    if let Some(c) = s.chars().find(|c| c.is_control()) {
         return Err(Error::config(
             field,
             format!(
-                "{:?} contains {:?}, which breaks the Markdown tables; use another character",
+                "{:?} contains {:?}, which breaks the tables' rows; use another character",
                 s, c
             ),
         ));

@@ -132,7 +132,7 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {:.4} | {} | {ci} | {rms:.4} | {rci} | {nees} | {band} |",
-            label(*a, *p),
+            tables::md_cell(&label(*a, *p)),
             sm.n,
             sm.mean,
             se(sm).map_or("—".into(), |v| format!("{v:.4}")),
@@ -164,7 +164,10 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
          expected error under the same model (the smoother, which also uses the future, only bounds \
          offline methods).\n"
     );
-    let heads: Vec<String> = floors.iter().map(|((a, p), _)| label(*a, *p)).collect();
+    let heads: Vec<String> = floors
+        .iter()
+        .map(|((a, p), _)| tables::md_cell(&label(*a, *p)))
+        .collect();
     let _ = writeln!(s, "| Paper row | Paper [m] | {} |", heads.join(" | "));
     let _ = writeln!(s, "|---|---|{}", "---|".repeat(heads.len()));
     for (row, q) in rows {
@@ -179,6 +182,7 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
                 _ => "—".into(),
             })
             .collect();
+        let row = tables::md_cell(&row);
         let _ = writeln!(s, "| {row} | {q:.4} | {} |", cols.join(" | "));
     }
     let _ = writeln!(s);

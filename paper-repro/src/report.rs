@@ -115,7 +115,7 @@ fn what_was_run(s: &mut String, exp: &Experiment, info: &RunInfo, jobs_total: us
         let _ = writeln!(
             s,
             "| {} | {} | {} | {:?} | {} | {} |",
-            a.name,
+            tables::md_cell(&a.name),
             a.filter,
             name,
             a.particles,
@@ -198,7 +198,10 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
                 let _ = writeln!(
                     s,
                     "| {} | {p} | {:+.4} | {ci} | {} of {} |",
-                    exp.algorithms[a].name, d.mean, better, d.n
+                    tables::md_cell(&exp.algorithms[a].name),
+                    d.mean,
+                    better,
+                    d.n
                 );
             }
         }
@@ -587,7 +590,7 @@ fn run_information(s: &mut String, exp: &Experiment, infos: &[RunInfo], records:
         let _ = writeln!(
             s,
             "| {} | {p} | {} | {mean:.3} | {max:.3} |",
-            exp.algorithms[a].name,
+            tables::md_cell(&exp.algorithms[a].name),
             t.len()
         );
     }

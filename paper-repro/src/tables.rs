@@ -104,17 +104,24 @@ impl Table {
         w.flush().map_err(|e| io_err(path, e))
     }
 
-    /// The Markdown table.
+    /// The Markdown table (cells through [`md_cell`]).
     pub fn markdown(&self) -> String {
-        let mut s = format!("| {} |\n", self.titles.join(" | "));
+        let titles: Vec<String> = self.titles.iter().map(|t| md_cell(t)).collect();
+        let mut s = format!("| {} |\n", titles.join(" | "));
         s += &format!(
             "|{}\n",
             self.titles.iter().map(|_| "---|").collect::<String>()
         );
         for r in &self.rows {
-            let cells: Vec<&str> = r
+            let cells: Vec<String> = r
                 .iter()
-                .map(|c| if c.is_empty() { "—" } else { c.as_str() })
+                .map(|c| {
+                    if c.is_empty() {
+                        "—".into()
+                    } else {
+                        md_cell(c)
+                    }
+                })
                 .collect();
             s += &format!("| {} |\n", cells.join(" | "));
         }
@@ -399,4 +406,11 @@ pub fn root_mean_square(cell: &[&RunRecord], metric: Metric) -> Option<(f64, Opt
         s.mean.sqrt(),
         s.ci_bounds().map(|(l, h)| (l.max(0.0).sqrt(), h.sqrt())),
     ))
+}
+
+/// `s` as the text of a Markdown table cell: a `|` (which would end the
+/// cell) escaped as `\|`. Algorithm names may hold one (the readings'
+/// "DE-FastSLAM | weight kept").
+pub fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|")
 }

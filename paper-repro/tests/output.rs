@@ -7,67 +7,19 @@ use paper_repro::config::ConfigSource;
 use paper_repro::jobs::Shard;
 use paper_repro::manifest;
 use paper_repro::record::{Overrides, RunInfo, RunRecord, read_json, read_jsonl};
-use paper_repro::report::RUN_INFO_MARKER;
-use paper_repro::{ABORT_AFTER_ENV, RunOptions, merge::merge, output, run};
+use paper_repro::{ABORT_AFTER_ENV, merge::merge, output, run};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::{comparable, lines, quick, read};
+
 fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("output")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("output", name)
 }
 
-fn quick(out: &Path) -> RunOptions {
-    RunOptions {
-        config: ConfigSource::parse("quick"),
-        overrides: Overrides {
-            runs: Some(1),
-            ..Overrides::default()
-        },
-        out: out.to_path_buf(),
-        threads: Some(2),
-        shard: None,
-        quiet: true,
-        resume: false,
-    }
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-/// Every file of a finished output except the timing ones, with the timing
-/// fields masked: `runs.jsonl` without `wall_time_s`, `REPORT.md` without
-/// its run-information section; `run.json` (elapsed and CPU time, threads,
-/// resumed count) and `manifest.json` (digests of those) are left out.
-fn comparable(dir: &Path) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    for n in names {
-        let text = read(&dir.join(&n));
-        let text = match n.as_str() {
-            "run.json" | "shard.json" | "manifest.json" => continue,
-            "runs.jsonl" => text
-                .lines()
-                .map(|l| &l[..l.find("\"wall_time_s\":").unwrap()])
-                .collect::<Vec<_>>()
-                .join("\n"),
-            "REPORT.md" => text.split(RUN_INFO_MARKER).next().unwrap().to_string(),
-            _ => text,
-        };
-        out.push((n, text));
-    }
-    out
-}
-
+/// `--config quick --runs 1 --threads 2` plus `args` into `out`, with the
+/// progress display left on, aborted after `abort_after` jobs if given.
 fn cli(args: &[&str], out: &Path, abort_after: Option<usize>) -> std::process::Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_paper-repro"));
     c.args(["--config", "quick", "--runs", "1", "--threads", "2"])
@@ -80,10 +32,6 @@ fn cli(args: &[&str], out: &Path, abort_after: Option<usize>) -> std::process::O
         c.env_remove(ABORT_AFTER_ENV);
     }
     c.output().unwrap()
-}
-
-fn lines(p: &Path) -> usize {
-    std::fs::read(p).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
 }
 
 #[test]

@@ -161,11 +161,24 @@ fn a_v73_mat_file_says_what_it_is() {
     );
 }
 
-/// Algorithm names that would break a Markdown table are refused, and
-/// names differing only in whitespace are one name.
+/// Algorithm names that would break a table's row are refused, names
+/// differing only in whitespace are one name, and a `|` (the built-in
+/// readings' separator) is kept and escaped in Markdown cells.
 #[test]
 fn algorithm_names_that_break_tables_or_differ_in_whitespace_are_refused() {
-    for bad in ["A|B", "A\\nB", " A"] {
+    let e = exp_of(&SMALL.replace("name = \"A\"", "name = \"A | b\"")).unwrap();
+    assert_eq!(e.algorithms[0].name, "A | b");
+    let t = paper_repro::tables::Table {
+        header: vec!["name".into(), "v".into()],
+        titles: vec!["Name".into(), "V".into()],
+        rows: vec![vec![e.algorithms[0].name.clone(), "1".into()]],
+    };
+    let md = t.markdown();
+    let row = md.lines().nth(2).unwrap();
+    assert_eq!(row, "| A \\| b | 1 |", "{md}");
+    // three unescaped `|`: two columns
+    assert_eq!(row.replace("\\|", "").matches('|').count(), 3, "{md}");
+    for bad in ["A\\nB", " A"] {
         let e = exp_of(&SMALL.replace("name = \"A\"", &format!("name = \"{bad}\"")))
             .unwrap_err()
             .to_string();

@@ -44,8 +44,11 @@ pub struct FilterBuilder<M: StateModel, P = Bootstrap> {
     settings: FilterSettings,
     /// How the optimiser of `settings` meets the model (set by
     /// [`FilterBuilder::optimizer`], where the model is a [`GenomeModel`]).
-    stage: Option<fn(Box<dyn WeightOptimizer>) -> GenomeStage<M>>,
+    stage: Option<MakeStage<M>>,
 }
+
+/// How a builder turns its optimiser into the stage of model `M`.
+type MakeStage<M> = fn(Box<dyn WeightOptimizer>) -> GenomeStage<M>;
 
 impl<M: StateModel> FilterBuilder<M, Bootstrap> {
     /// A bootstrap filter for `model` with 1000 particles, seed 0, ESS

@@ -8,19 +8,7 @@
 //! buffers ([`DeState`]) are allocated once per population; a generation
 //! allocates nothing.
 //!
-//! The exact exit: when a generation leaves every genome of the population
-//! bitwise identical (and the target inside every row's box, and the
-//! strategy in use maps identical vectors to themselves for every `F` of its
-//! pool), no later generation can change the population: every mutant
-//! equals the target, so every trial does, it evaluates to the target's own
-//! objective value and eq. 17 keeps it. [`DeEngine::step`] then reports a
-//! fixed point and [`crate::optim::engine::search`] counts the remaining
-//! generations without computing them, which gives the same population and
-//! the same [`StrategyUsage`] as computing them. It applies only once no
-//! generation can be scored any more (a single strategy, or an MDE winner
-//! already locked): during a selection phase the skipped random strategy
-//! draws would change the scores. It assumes the objective is a function of
-//! (row, genome), as everywhere in this crate.
+//! The exact exit is described on [`DeEngine`].
 
 use super::StrategyEntry;
 use super::selection::{StrategyPlan, StrategyUsage};
@@ -49,6 +37,20 @@ struct EntryMeta {
 /// The DE engine (an [`Engine`]): the strategy entries, the plan that says
 /// which of them each target uses, `NP` of a per-particle population and
 /// whether the exact exit is on.
+///
+/// The exact exit: when a generation leaves every genome of the population
+/// bitwise identical (and the target inside every row's box, and the
+/// strategy in use maps identical vectors to themselves for every `F` of its
+/// pool), no later generation can change the population: every mutant
+/// equals the target, so every trial does, it evaluates to the target's own
+/// objective value and eq. 17 keeps it. [`DeEngine::step`] then reports a
+/// fixed point and [`crate::optim::engine::search`] counts the remaining
+/// generations without computing them, which gives the same population and
+/// the same [`StrategyUsage`] as computing them. It applies only once no
+/// generation can be scored any more (a single strategy, or an MDE winner
+/// already locked): during a selection phase the skipped random strategy
+/// draws would change the scores. It assumes the objective is a function of
+/// (row, genome), as everywhere in this crate.
 ///
 /// ```
 /// use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
@@ -147,7 +149,7 @@ impl DeEngine {
     }
 
     /// With `false`, every generation is computed even after the
-    /// population has reached a fixed point (see the [module docs](self));
+    /// population has reached a fixed point (the exact exit, see [`DeEngine`]);
     /// the result is the same, only slower. Default `true`.
     pub fn with_exact_exit(mut self, on: bool) -> Self {
         self.exact_exit = on;
@@ -484,7 +486,7 @@ impl Engine for DeEngine {
     }
 
     /// [`DeEngine::generation`], then, with the exact exit on, the
-    /// fixed-point test (see the [module docs](self)).
+    /// fixed-point test (the exact exit, see [`DeEngine`]).
     #[inline]
     fn step<O: PopulationObjective + ?Sized>(
         &self,
