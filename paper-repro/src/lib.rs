@@ -15,6 +15,7 @@
 //! - [`journal`], [`output`], [`manifest`]: each finished run streamed to a
 //!   journal, output as a transaction (staging directory renamed into
 //!   place, `--resume`), and the manifest with a digest per file;
+//!   [`crash`]: the write path's steps and the hooks that kill a run at one;
 //! - [`progress`]: a bar on a terminal, log lines with ETA elsewhere;
 //! - [`stats`], [`tables`], [`figures`], [`report`], [`floors`]: computed from those files;
 //! - [`merge`]: shard outputs → the same tables, figures and report.
@@ -22,6 +23,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod crash;
 pub mod execute;
 pub mod figures;
 pub mod float;
@@ -38,11 +40,12 @@ pub mod stats;
 pub mod tables;
 
 use config::{ConfigSource, Experiment};
+use crash::crash_point;
 use jobs::{Job, Shard};
 use journal::Journal;
 use manifest::Identity;
 use metapf::{Error, Result};
-use output::{Kind, Staging, crash_point};
+use output::{Kind, Staging};
 use progress::Progress;
 use record::{
     Machine, Overrides, RunInfo, RunRecord, Series, read_jsonl, write_json, write_lines, write_text,

@@ -304,10 +304,10 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 }
 
 /// Writes a text file (a step of the write path:
-/// [`crate::output::crash_point`]).
+/// [`crate::crash::crash_point`]).
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|e| io_err(path, e))?;
-    crate::output::crash_point("file-written");
+    crate::crash::crash_point("file-written");
     Ok(())
 }
 

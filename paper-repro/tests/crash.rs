@@ -10,7 +10,7 @@
 mod common;
 
 use common::*;
-use paper_repro::output::{ABORT_AT_STEP_ENV, TRACE_STEPS_ENV};
+use paper_repro::crash::{ABORT_AT_STEP_ENV, TRACE_STEPS_ENV};
 use paper_repro::{journal, manifest, output};
 use std::path::Path;
 

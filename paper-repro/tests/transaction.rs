@@ -415,7 +415,7 @@ fn a_killed_merge_completes_when_run_again() {
     a.extend(dirs.iter().map(String::as_str));
     let m = merged.display().to_string();
     a.extend_from_slice(&["--out", &m]);
-    let st = command(&a, &[(paper_repro::output::ABORT_AT_STEP_ENV, "4".into())])
+    let st = command(&a, &[(paper_repro::crash::ABORT_AT_STEP_ENV, "4".into())])
         .output()
         .unwrap();
     assert!(!st.status.success());

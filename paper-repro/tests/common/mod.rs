@@ -82,9 +82,9 @@ pub fn command(args: &[&str], env: &[(&str, String)]) -> Command {
     c.args(args);
     for k in [
         ABORT_AFTER_ENV,
-        paper_repro::output::ABORT_AT_STEP_ENV,
-        paper_repro::output::HOLD_AT_ENV,
-        paper_repro::output::TRACE_STEPS_ENV,
+        paper_repro::crash::ABORT_AT_STEP_ENV,
+        paper_repro::crash::HOLD_AT_ENV,
+        paper_repro::crash::TRACE_STEPS_ENV,
     ] {
         c.env_remove(k);
     }
@@ -136,7 +136,7 @@ pub fn start_held(mut c: Command, step: &str, base: &Path) -> (Child, PathBuf) {
     let reached = PathBuf::from(reached);
     let _ = std::fs::remove_file(&reached);
     c.env(
-        paper_repro::output::HOLD_AT_ENV,
+        paper_repro::crash::HOLD_AT_ENV,
         format!("{step}:{}", go.display()),
     )
     .stderr(Stdio::piped());
