@@ -47,6 +47,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`rng`], [`num`], [`error`] | seeded random streams, angle and float helpers, the error type |
+//! | [`memory`] | sizes checked against the machine's memory before they are allocated |
 //! | [`particles`], [`resample`] | the weighted particle set (log-sum-exp weights, ESS) and four resamplers |
 //! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), DE/MDE, PSO, GA, DE-MC, configs, the conformance kit |
 //! | [`model`] | state models ([`model::StateModel`]: three methods), proposals, a model library |
@@ -67,6 +68,7 @@ pub mod dataset;
 pub mod error;
 pub mod filter;
 pub mod kalman;
+pub mod memory;
 pub mod metrics;
 pub mod model;
 pub mod num;

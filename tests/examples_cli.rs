@@ -74,11 +74,11 @@ fn sizes_beyond_the_machine_are_refused_naming_the_option() {
     .unwrap_err()
     .to_string();
     assert!(
-        e.contains("--runs") && e.contains("16000000.0 GB") && e.contains("this machine's"),
+        e.contains("--runs") && e.contains("16.0 PB") && e.contains("this machine's"),
         "{e}"
     );
     assert!(cli::fits("--runs", 20, 20 * 16, "16 bytes a run").is_ok());
-    assert!(cli::machine_memory() > 0);
+    assert!(metapf::memory::machine_memory() > 0);
 }
 
 #[test]

@@ -51,35 +51,12 @@ pub fn positive(s: &str) -> Result<usize, String> {
     }
 }
 
-/// The machine's physical memory (bytes): Linux's `MemTotal`; elsewhere
-/// 1 TiB (so only absurd sizes are refused).
-pub fn machine_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("MemTotal:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        })
-        .map_or(1 << 40, |kb| kb * 1024)
-}
-
 /// Refuses a size before anything is allocated when its estimated memory
 /// (a lower bound, `bytes`; `why` says how it was estimated) is more than
-/// the machine has: the error names the option and both amounts.
+/// the machine has: the error names the option and both amounts
+/// ([`metapf::memory::fits`]).
 pub fn fits(option: &str, value: u128, bytes: u128, why: &str) -> metapf::Result<()> {
-    let have = machine_memory() as u128;
-    if bytes > have {
-        return Err(metapf::Error::config(
-            option,
-            format!(
-                "{value} needs at least {:.1} GB of memory ({why}), more than this machine's {:.1} GB",
-                bytes as f64 / 1e9,
-                have as f64 / 1e9
-            ),
-        ));
-    }
-    Ok(())
+    metapf::memory::fits(option, value, bytes, why)
 }
 
 /// Refuses a simulated course with no control step (every waypoint at the

@@ -14,7 +14,7 @@ use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
 use metapf::slam::sim::{SimConfig, simulate};
-use metapf::{Error, Result};
+use metapf::{Error, Result, memory};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -161,49 +161,6 @@ fn check_variances(sim: &SimConfig) -> Result<()> {
     Ok(())
 }
 
-/// The machine's physical memory (bytes): Linux's `MemTotal`; elsewhere
-/// 1 TiB (a bound no laptop reaches, so only absurd sizes are refused).
-pub fn machine_memory() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("MemTotal:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        })
-        .map_or(1 << 40, |kb| kb * 1024)
-}
-
-/// `bytes` as `12.3 GB`.
-pub fn show_bytes(bytes: u128) -> String {
-    let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
-    let mut v = bytes as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u + 1 < units.len() {
-        v /= 1000.0;
-        u += 1;
-    }
-    format!("{v:.1} {}", units[u])
-}
-
-/// Refuses a size whose estimated memory (a lower bound) is more than the
-/// machine has: `field` (= `value`) needs at least `bytes` (`why` says how
-/// that was estimated).
-fn fits(field: &str, value: u128, bytes: u128, why: &str) -> Result<()> {
-    let have = machine_memory() as u128;
-    if bytes > have {
-        return Err(Error::config(
-            field,
-            format!(
-                "{value} needs at least {} of memory ({why}), more than this machine's {}",
-                show_bytes(bytes),
-                show_bytes(have)
-            ),
-        ));
-    }
-    Ok(())
-}
-
 /// Bytes of one FastSLAM particle with `landmarks` landmarks, a lower bound
 /// (pose, and per landmark a mean and a 2x2 covariance).
 const PARTICLE_BYTES: u128 = 24;
@@ -237,7 +194,7 @@ fn check_sizes(exp: &Experiment, map: &Map) -> Result<()> {
             } else {
                 "sweep.particles".into()
             };
-            fits(
+            memory::fits(
                 &field,
                 p as u128,
                 p as u128 * (PARTICLE_BYTES + lm * LANDMARK_BYTES),
@@ -253,7 +210,7 @@ fn check_sizes(exp: &Experiment, map: &Map) -> Result<()> {
             if let Some(np) = t.get("np").and_then(|v| v.as_integer())
                 && np > 0
             {
-                fits(
+                memory::fits(
                     &format!("algorithms[{i}].optimizer.np"),
                     np as u128,
                     np as u128 * GENOME_BYTES,
@@ -267,7 +224,7 @@ fn check_sizes(exp: &Experiment, map: &Map) -> Result<()> {
     } else {
         "runs"
     };
-    fits(
+    memory::fits(
         runs_field,
         exp.runs as u128,
         jobs * JOB_BYTES,

@@ -4,7 +4,7 @@ use metapf::rand_distr::StandardNormal;
 
 /// The (1+λ) evolution strategy with λ = NP − 1: each generation the best
 /// row is the parent and every other row becomes one of its offspring,
-/// `parent + σ·width·N(0, 1)` per gene, repaired toward the parent
+/// `parent + σ·width·N(0, 1)` per gene, repaired toward the row's own gene
 /// (eq. 16); σ follows Rechenberg's 1/5 success rule.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -59,7 +59,9 @@ impl Engine for OnePlusLambda {
             let (lo, hi) = pop.bounds(i);
             for j in 0..pop.d {
                 let x = parent[j] + *sigma * (hi[j] - lo[j]) * rng.sample::<f64, _>(StandardNormal);
-                child[j] = repair_gene(x, parent[j], lo[j], hi[j], pop.angles[j], rng);
+                // eq. 16 toward the row's own gene, inside its box (the parent
+                // lies in another particle's box under `Scope::ParticleSet`)
+                child[j] = repair_gene(x, pop.row(i)[j], lo[j], hi[j], pop.angles[j], rng);
             }
             let f = obj.evaluate(i, &child);
             wins += usize::from(f < f_parent);
