@@ -212,20 +212,7 @@ fn case5_a_failed_commit_never_strands_a_finished_output() {
 
     let out = base.join("out");
     let (child, go) = start_held(
-        command(
-            &[
-                "--config",
-                "quick",
-                "--runs",
-                "1",
-                "--threads",
-                "2",
-                "--quiet",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            &[],
-        ),
+        command(&quick_args(&["--out", out.to_str().unwrap()]), &[]),
         "manifest-written",
         &base,
     );
@@ -260,17 +247,7 @@ fn case6_a_second_process_during_a_commit_changes_nothing() {
     let base = tmp("transaction", "case6");
     let out = base.join("out");
     let shard_args = |extra: &[&str]| {
-        let mut a = vec![
-            "--config",
-            "quick",
-            "--runs",
-            "1",
-            "--threads",
-            "2",
-            "--quiet",
-            "--shard",
-            "1/2",
-        ];
+        let mut a = quick_args(&["--shard", "1/2"]);
         a.extend_from_slice(extra);
         a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
     };
@@ -366,19 +343,7 @@ fn identity_is_by_meaning_not_spelling() {
     )
     .unwrap();
     let run_in = |map: &str, extra: &[&str], abort: Option<usize>| {
-        let mut a = vec![
-            "--config",
-            "quick",
-            "--runs",
-            "1",
-            "--threads",
-            "2",
-            "--quiet",
-            "--map",
-            map,
-            "--out",
-            "out",
-        ];
+        let mut a = quick_args(&["--map", map, "--out", "out"]);
         a.extend_from_slice(extra);
         let env: Vec<(&str, String)> = abort
             .map(|n| (ABORT_AFTER_ENV, n.to_string()))

@@ -94,18 +94,25 @@ pub fn command(args: &[&str], env: &[(&str, String)]) -> Command {
     c
 }
 
-/// `--config quick --runs 1 --threads 2 --quiet` plus `args` into `out`.
+/// The quick run's arguments: `--config quick --runs 1 --threads 2 --quiet`.
+pub const QUICK: [&str; 7] = [
+    "--config",
+    "quick",
+    "--runs",
+    "1",
+    "--threads",
+    "2",
+    "--quiet",
+];
+
+/// [`QUICK`] followed by `args`.
+pub fn quick_args<'a>(args: &[&'a str]) -> Vec<&'a str> {
+    QUICK.iter().copied().chain(args.iter().copied()).collect()
+}
+
+/// [`QUICK`] plus `args` into `out`.
 pub fn cli(args: &[&str], out: &Path, env: &[(&str, String)]) -> Output {
-    let mut a = vec![
-        "--config",
-        "quick",
-        "--runs",
-        "1",
-        "--threads",
-        "2",
-        "--quiet",
-    ];
-    a.extend_from_slice(args);
+    let mut a = quick_args(args);
     let out_s = out.display().to_string();
     a.extend_from_slice(&["--out", &out_s]);
     command(&a, env).output().unwrap()
