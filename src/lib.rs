@@ -78,7 +78,7 @@ mod par;
 pub mod particles;
 pub mod resample;
 pub mod rng;
-pub mod simd;
+mod simd;
 pub mod slam;
 
 pub use error::{Error, Result};
