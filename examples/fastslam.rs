@@ -72,7 +72,7 @@ fn app(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         Some(p) => (Map::load(p)?, p.display().to_string()),
         None => (Map::builtin(), "builtin".to_string()),
     };
-    cli::fits(
+    metapf::memory::fits(
         "--particles",
         args.particles as u128,
         args.particles as u128 * (24 + 48 * map.landmarks.len() as u128),

@@ -64,7 +64,7 @@ fn check_sizes(args: &Args) -> Result<()> {
         Store::Tree => 3,
         Store::Flat => 2 + args.particles as u128,
     };
-    cli::fits(
+    metapf::memory::fits(
         "--landmarks",
         args.landmarks as u128,
         args.landmarks as u128 * LANDMARK_BYTES * copies,

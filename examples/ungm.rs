@@ -80,13 +80,13 @@ fn app(args: Args) -> metapf::Result<()> {
     let sizes = [100usize, 1_000];
     // sizes bounded before anything is allocated: one RMSE per run and
     // size (16 bytes with the vector's growth), three values per step
-    cli::fits(
+    metapf::memory::fits(
         "--runs",
         args.runs as u128,
         args.runs as u128 * sizes.len() as u128 * 16,
         "16 bytes per run and particle count",
     )?;
-    cli::fits(
+    metapf::memory::fits(
         "--steps",
         args.steps as u128,
         args.steps as u128 * 24,

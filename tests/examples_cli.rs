@@ -65,9 +65,9 @@ fn an_error_is_a_failing_exit_status() {
 fn sizes_beyond_the_machine_are_refused_naming_the_option() {
     // `ungm --runs 1e9`, `largemap --landmarks 1e11`: lower bounds of
     // their memory, far beyond any machine
-    let e = cli::fits(
+    let e = metapf::memory::fits(
         "--runs",
-        1_000_000_000_000,
+        1_000_000_000_000u128,
         16_000_000_000_000_000,
         "16 bytes a run",
     )
@@ -77,7 +77,7 @@ fn sizes_beyond_the_machine_are_refused_naming_the_option() {
         e.contains("--runs") && e.contains("16.0 PB") && e.contains("this machine's"),
         "{e}"
     );
-    assert!(cli::fits("--runs", 20, 20 * 16, "16 bytes a run").is_ok());
+    assert!(metapf::memory::fits("--runs", 20, 20 * 16, "16 bytes a run").is_ok());
     assert!(metapf::memory::machine_memory() > 0);
 }
 

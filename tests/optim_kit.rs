@@ -174,10 +174,25 @@ fn keep_if_no_worse(pop: &mut SearchPopulation, i: usize, u: &[f64], fu: f64) {
 
 /// The `Engine` of an optimiser with one trial per row: for each row `i`,
 /// `$trial` writes the trial into `u` (with `$s` the configuration), and
-/// the trial replaces the row when it is no worse. Engines 2, 3, 4 and 6
-/// differ only there; 1 and 5 are written out in full.
+/// `$keep` decides with its objective `fu` what the row keeps (by default
+/// the trial when it is no worse). Engines 2 to 6 differ only there; 1 is
+/// written out in full.
 macro_rules! one_trial_engine {
     ($t:ident, |$s:ident, $pop:ident, $i:ident, $u:ident, $rng:ident| $trial:block) => {
+        one_trial_engine!(
+            $t,
+            |$s, $pop, $i, $u, $rng| $trial,
+            keep | _this,
+            pop,
+            i,
+            u,
+            fu | {
+                keep_if_no_worse(pop, i, u, fu);
+            }
+        );
+    };
+    ($t:ident, |$s:ident, $pop:ident, $i:ident, $u:ident, $rng:ident| $trial:block,
+     keep |$ks:ident, $kp:ident, $ki:ident, $ku:ident, $kf:ident| $keep:block) => {
         impl Engine for $t {
             type State = Vec<f64>;
             type Extra = ();
@@ -200,7 +215,8 @@ macro_rules! one_trial_engine {
                         $trial
                     }
                     let fu = obj.evaluate(i, u);
-                    keep_if_no_worse(pop, i, u, fu);
+                    let ($ks, $kp, $ki, $ku, $kf) = (self, &mut *pop, i, &u[..], fu);
+                    $keep
                 }
                 Generation::spent(pop.np)
             }
@@ -290,38 +306,26 @@ one_trial_engine!(HeadingOnly, |this, pop, i, u, rng| {
 //    objective is not (the row keeps the objective of the genome before).
 optimiser!(StaleObjective, "kit-stale-objective");
 
-impl Engine for StaleObjective {
-    type State = Vec<f64>;
-    type Extra = ();
-    fn population_size(&self) -> usize {
-        self.np
-    }
-    fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
-        Ok(vec![0.0; pop.d])
-    }
-    fn step<O: PopulationObjective + ?Sized>(
-        &self,
-        u: &mut Vec<f64>,
-        pop: &mut SearchPopulation,
-        obj: &mut O,
-        rng: &mut Rng,
-    ) -> Generation {
-        let d = pop.d;
-        for i in 0..pop.np {
-            es_trial(pop, i, u, rng, repair_gene);
-            let fu = obj.evaluate(i, u);
-            if fu <= pop.fitness[i] {
-                if self.bug {
-                    pop.genomes[i * d..(i + 1) * d].copy_from_slice(u);
-                } else {
-                    pop.set_row(i, u, fu);
-                }
+one_trial_engine!(
+    StaleObjective,
+    |_this, pop, i, u, rng| {
+        es_trial(pop, i, u, rng, repair_gene);
+    },
+    keep | this,
+    pop,
+    i,
+    u,
+    fu | {
+        if fu <= pop.fitness[i] {
+            if this.bug {
+                let d = pop.d;
+                pop.genomes[i * d..(i + 1) * d].copy_from_slice(u);
+            } else {
+                pop.set_row(i, u, fu);
             }
         }
-        Generation::spent(pop.np)
     }
-    fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
-}
+);
 
 // 6. A (1+1)-ES repairing by eq. 16 relative to the box; broken: the
 //    repaired angle is stored as it is, not wrapped to (-π, π].

@@ -51,14 +51,6 @@ pub fn positive(s: &str) -> Result<usize, String> {
     }
 }
 
-/// Refuses a size before anything is allocated when its estimated memory
-/// (a lower bound, `bytes`; `why` says how it was estimated) is more than
-/// the machine has: the error names the option and both amounts
-/// ([`metapf::memory::fits`]).
-pub fn fits(option: &str, value: u128, bytes: u128, why: &str) -> metapf::Result<()> {
-    metapf::memory::fits(option, value, bytes, why)
-}
-
 /// Refuses a simulated course with no control step (every waypoint at the
 /// start point): every metric of a run on it would be undefined.
 pub fn course_has_length(log: &metapf::slam::log::SlamLog, map: &str) -> metapf::Result<()> {
