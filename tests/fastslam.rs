@@ -283,6 +283,55 @@ fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
     assert_eq!(tree.map_estimate(), flat.map_estimate());
 }
 
+/// The association counts add up: every particle is offered every
+/// measurement of the log; each is matched, new or rejected; with known
+/// association nothing is rejected and the new ones are the mapped
+/// landmarks; with one particle (and for EKF-SLAM) new minus pruned is the
+/// final map.
+#[test]
+fn association_counts_add_up_and_match_the_map() {
+    use metapf::slam::association::Association;
+    let log = truncated(&SimConfig::paper(), 2, 3000);
+    let offered: usize = log
+        .events
+        .iter()
+        .map(|e| match e {
+            Event::Observe { z } => z.len(),
+            _ => 0,
+        })
+        .sum();
+    let unknown = |particles| SlamConfig {
+        association: Association::unknown(),
+        ..cfg(particles, 4)
+    };
+    for alg in [Algorithm::FastSlam1, Algorithm::FastSlam2, Algorithm::EkfSlam] {
+        let particles = if alg == Algorithm::EkfSlam { 1 } else { 10 };
+        for (c, known) in [(cfg(particles, 4), true), (unknown(particles), false)] {
+            let r = run(&alg, &log, &c).unwrap();
+            let a = r.association.expect("a filter reports its association");
+            assert_eq!(a.measurements, offered as f64, "{alg:?} known={known}");
+            assert_eq!(a.matched + a.new + a.rejected, a.measurements, "{alg:?}");
+            if known {
+                assert_eq!((a.rejected, a.pruned), (0.0, 0.0), "{alg:?}");
+                assert_eq!(a.new, r.map_size as f64, "{alg:?}");
+            } else {
+                assert!(a.matched > 0.5 * a.measurements, "{alg:?}: {a:?}");
+            }
+        }
+        if alg != Algorithm::EkfSlam {
+            let one = run(&alg, &log, &unknown(1)).unwrap();
+            let a = one.association.unwrap();
+            assert_eq!(a.new - a.pruned, one.map_size as f64, "{alg:?}");
+        } else {
+            let r = run(&alg, &log, &unknown(1)).unwrap();
+            let a = r.association.unwrap();
+            assert_eq!(a.new, r.map_size as f64);
+        }
+    }
+    let smoother = run(&Algorithm::Smoother, &log, &cfg(1, 4)).unwrap();
+    assert_eq!(smoother.association, None);
+}
+
 #[test]
 fn a_new_landmark_follows_the_inverse_observation() {
     // Hand-made numbers: pose (1, 2, 0.5), z = (10 m, 0.3 rad),

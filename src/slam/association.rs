@@ -143,6 +143,64 @@ impl Association {
     }
 }
 
+
+/// What the data association did over a run: measurements seen, matched to
+/// a landmark, turned into new landmarks, rejected (between the gate and the
+/// new-landmark threshold, or a repeated match) and landmarks pruned. A
+/// particle filter sums them over its particles and reports the mean per
+/// particle ([`AssociationCounts::per_particle`]), so the numbers of a
+/// particle filter and of EKF-SLAM read the same way.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct AssociationCounts {
+    /// Measurements offered to the association.
+    pub measurements: f64,
+    /// Measurements matched to an existing landmark.
+    pub matched: f64,
+    /// Measurements that created a landmark.
+    pub new: f64,
+    /// Measurements neither matched nor used for a new landmark.
+    pub rejected: f64,
+    /// Landmarks removed again by the pruning of tentative or missed
+    /// landmarks.
+    pub pruned: f64,
+}
+
+impl AssociationCounts {
+    /// Adds one scan: `measurements` offered, `matched` and `new` used,
+    /// `pruned` landmarks removed; the rest counts as rejected.
+    pub fn add_scan(&mut self, measurements: usize, matched: usize, new: usize, pruned: usize) {
+        self.measurements += measurements as f64;
+        self.matched += matched as f64;
+        self.new += new as f64;
+        self.rejected += measurements.saturating_sub(matched + new) as f64;
+        self.pruned += pruned as f64;
+    }
+
+    /// The sum of `self` and `other`, field by field.
+    pub fn plus(&self, other: &AssociationCounts) -> AssociationCounts {
+        AssociationCounts {
+            measurements: self.measurements + other.measurements,
+            matched: self.matched + other.matched,
+            new: self.new + other.new,
+            rejected: self.rejected + other.rejected,
+            pruned: self.pruned + other.pruned,
+        }
+    }
+
+    /// Every field divided by `particles` (the mean per particle of a sum
+    /// over particles).
+    pub fn per_particle(&self, particles: usize) -> AssociationCounts {
+        let n = particles.max(1) as f64;
+        AssociationCounts {
+            measurements: self.measurements / n,
+            matched: self.matched / n,
+            new: self.new / n,
+            rejected: self.rejected / n,
+            pruned: self.pruned / n,
+        }
+    }
+}
+
 /// The association of one particle at one epoch (buffers reused across
 /// epochs).
 #[derive(Debug, Clone, Default)]

@@ -15,7 +15,7 @@
 //!   unknown: nearest neighbour with a χ² gate and a new-landmark threshold
 //!   ([`Ekf::observe_nearest`], Bailey's `data_associate`).
 
-use super::association::Association;
+use super::association::{Association, AssociationCounts};
 use super::log::{Event, Fix, Measurement, SlamLog};
 use super::sensor::{innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians};
 use super::spd::{CHECK_EVERY, check_spd_dense};
@@ -399,14 +399,15 @@ impl Ekf {
     /// exceeds `new_landmark`, and is ignored (ambiguous) otherwise. The
     /// state is updated with the associated measurements (batch or
     /// sequential), then the new landmarks are augmented, with fresh ids.
-    /// Measurement ids are not used. Returns the number of new landmarks.
+    /// Measurement ids are not used. Returns what the association did
+    /// (measurements matched, new and ignored).
     pub fn observe_nearest(
         &mut self,
         z: &[Measurement],
         gate: f64,
         new_landmark: f64,
         mode: UpdateMode,
-    ) -> Result<usize> {
+    ) -> Result<AssociationCounts> {
         let mut associated = Vec::new();
         let mut new = Vec::new();
         for m in z {
@@ -434,7 +435,9 @@ impl Ekf {
         for (id, zi) in (first..).zip(&new) {
             self.augment(id, zi)?;
         }
-        Ok(new.len())
+        let mut counts = AssociationCounts::default();
+        counts.add_scan(z.len(), associated.len(), new.len(), 0);
+        Ok(counts)
     }
 
     fn update_with(&mut self, obs: &[(usize, Vector2<f64>)], mode: UpdateMode) -> Result<()> {
@@ -463,6 +466,9 @@ pub struct EkfOutput {
     pub landmarks: Vec<Option<Vector2<f64>>>,
     /// The final landmark covariances, indexed like `landmarks`.
     pub landmark_covariances: Vec<Option<Matrix2<f64>>>,
+    /// What the association did over the run (with known association every
+    /// measurement is matched or new).
+    pub association: AssociationCounts,
 }
 
 impl EkfOutput {
@@ -534,17 +540,24 @@ pub fn run_ekf_associating(
     let mut pose_covariances = Vec::with_capacity(log.truth.len());
     let mut fixes = log.truth.iter().peekable();
     let mut epochs = 0u32;
+    let mut counts = AssociationCounts::default();
     for (k, e) in log.events.iter().enumerate() {
         match e {
             Event::Control { dt, u } => ekf.predict(log.vehicle.as_ref(), u, *dt),
             Event::Observe { z } => {
                 match *association {
-                    Association::Known => ekf.observe(z, opts.update),
+                    Association::Known => {
+                        let before = ekf.num_landmarks();
+                        ekf.observe(z, opts.update).map(|()| {
+                            let new = ekf.num_landmarks() - before;
+                            counts.add_scan(z.len(), z.len() - new, new, 0);
+                        })
+                    }
                     Association::Unknown {
                         gate, new_landmark, ..
                     } => ekf
                         .observe_nearest(z, gate, new_landmark, opts.update)
-                        .map(|_| ()),
+                        .map(|c| counts = counts.plus(&c)),
                 }
                 .map_err(|err| match err {
                     Error::InvalidInput { what, reason } => {
@@ -586,5 +599,6 @@ pub fn run_ekf_associating(
         path,
         landmarks,
         landmark_covariances,
+        association: counts,
     })
 }

@@ -27,7 +27,7 @@ use nalgebra::{Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-pub use super::association::Association;
+pub use super::association::{Association, AssociationCounts};
 pub use super::config::{Algorithm, SlamConfig};
 pub use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
 pub use super::store::StoreKind;
@@ -85,6 +85,11 @@ pub struct RunResult {
     /// EKF-SLAM and the smoother.
     #[serde(default)]
     pub optimizer: Vec<OptimReport>,
+    /// What the data association did (mean per particle of the sums over
+    /// the scans: measurements matched, new, rejected, landmarks pruned);
+    /// `None` for the smoother, which takes the association as given.
+    #[serde(default)]
+    pub association: Option<AssociationCounts>,
     /// Number of resamplings.
     pub resamples: usize,
     /// The multi-strategy optimiser's strategy at the end, if any.
@@ -160,6 +165,7 @@ fn run_fastslam<S: LandmarkStore>(
         k += seg.len;
     }
     f.check_covariances()?;
+    d.association = Some(f.association_counts());
     let map = f.map_estimate();
     let known = matches!(cfg.association, Association::Known);
     Ok(finish(alg, log, path, &covs, &map, known, d, start))
@@ -218,6 +224,10 @@ fn run_ekf_slam(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     } else {
         crate::slam::ekf::run_ekf_associating(log, &Default::default(), &cfg.association)?
     };
+    let d = Diagnostics {
+        association: Some(out.association),
+        ..Diagnostics::default()
+    };
     let map: Vec<(usize, Vector2<f64>)> = out
         .landmarks
         .iter()
@@ -231,7 +241,7 @@ fn run_ekf_slam(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
         &out.pose_covariances,
         &map,
         known,
-        Diagnostics::default(),
+        d,
         start,
     ))
 }
@@ -267,6 +277,7 @@ fn finish(
         pose_spread: d.spread,
         generations: d.generations,
         optimizer: d.optimizer,
+        association: d.association,
         resamples: d.resamples,
         strategy: d.strategy,
         selected_at: d.selected_at,
@@ -302,6 +313,7 @@ struct Diagnostics {
     resamples: usize,
     strategy: Option<String>,
     selected_at: Option<usize>,
+    association: Option<AssociationCounts>,
 }
 
 /// Fills the landmark fields: known association by key = true id, unknown

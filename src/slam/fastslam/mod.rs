@@ -74,7 +74,9 @@ use crate::par::prelude::*;
 use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{purpose, stream};
-use crate::slam::association::{Associated, Association, associate_known, associate_nearest};
+use crate::slam::association::{
+    Associated, Association, AssociationCounts, associate_known, associate_nearest,
+};
 use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::{Event, Measurement, SlamLog};
 use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
@@ -103,6 +105,8 @@ pub(crate) struct Work {
     /// the map update when the optimiser left the pose there).
     pub(crate) lin: Vec<Linearised>,
     pub(crate) lin_pose: Pose,
+    /// What the association of this slot's particles did over the run.
+    pub(crate) counts: AssociationCounts,
 }
 
 /// What [`FastSlam::process_segment`] did.
@@ -581,6 +585,15 @@ impl<S: LandmarkStore> FastSlam<S> {
         Ok(report)
     }
 
+    /// What the data association did so far, as the mean per particle of
+    /// the sums over the particles' scans.
+    pub fn association_counts(&self) -> AssociationCounts {
+        self.works
+            .iter()
+            .fold(AssociationCounts::default(), |a, w| a.plus(&w.counts))
+            .per_particle(self.works.len())
+    }
+
     /// The weighted particle mean pose (circular mean heading) and the
     /// mixture covariance (see [`estimate::pose_estimate`]).
     pub fn pose_estimate(&self) -> PoseEstimate {
@@ -734,6 +747,7 @@ impl Ctx<'_> {
         p.add_features(z, &w.assoc.new, &self.r, self.epoch, |j| {
             if known { z[j].id } else { None }
         });
+        let mut pruned = 0;
         if let Association::Unknown {
             min_observations,
             prune_after,
@@ -741,7 +755,7 @@ impl Ctx<'_> {
             ..
         } = self.association
         {
-            p.prune(
+            pruned = p.prune(
                 &w.assoc.matched,
                 self.epoch,
                 self.sensor_range,
@@ -751,6 +765,8 @@ impl Ctx<'_> {
                 &mut w.keys,
             );
         }
+        w.counts
+            .add_scan(z.len(), w.assoc.matched.len(), w.assoc.new.len(), pruned);
     }
 }
 

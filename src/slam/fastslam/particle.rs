@@ -130,7 +130,8 @@ impl<S: LandmarkStore> Particle<S> {
     /// times. `keys` is scratch. Only the landmarks that change are written
     /// (copy-on-write stays cheap), and only the groups of landmarks that may
     /// hold one of either kind are looked at ([`may_need_pruning`]: the
-    /// same landmarks are found as by looking at every one).
+    /// same landmarks are found as by looking at every one). Returns the
+    /// number of landmarks removed.
     #[allow(clippy::too_many_arguments)]
     pub fn prune(
         &mut self,
@@ -141,7 +142,7 @@ impl<S: LandmarkStore> Particle<S> {
         prune_after: u32,
         max_misses: u32,
         keys: &mut Vec<(usize, bool)>,
-    ) {
+    ) -> usize {
         keys.clear();
         let pose = self.pose;
         let keep = |b: &Bound| {
@@ -166,13 +167,16 @@ impl<S: LandmarkStore> Particle<S> {
                 keys.push((key, tentative || (missed && lm.misses + 1 >= max_misses)));
             }
         });
+        let mut removed = 0;
         for &(key, remove) in keys.iter() {
             if remove {
                 self.map.remove(key);
+                removed += 1;
             } else {
                 self.map.update(key, |lm| lm.misses += 1);
             }
         }
+        removed
     }
 }
 
@@ -228,12 +232,14 @@ mod tests {
             );
             let before = tree.map.len();
             let mut keys = Vec::new();
-            tree.prune(
+            let gone = tree.prune(
                 &matched, epoch, range, min_obs, after, max_misses, &mut keys,
             );
-            flat.prune(
+            let gone_flat = flat.prune(
                 &matched, epoch, range, min_obs, after, max_misses, &mut keys,
             );
+            assert_eq!(gone, gone_flat);
+            assert_eq!(gone, before - tree.map.len(), "the count is what left the map");
             assert_eq!(landmarks(&tree), landmarks(&flat));
             assert!(tree.map.bounds_are_exact());
             removed += before - tree.map.len();
