@@ -304,13 +304,22 @@ fn association_counts_add_up_and_match_the_map() {
         association: Association::unknown(),
         ..cfg(particles, 4)
     };
-    for alg in [Algorithm::FastSlam1, Algorithm::FastSlam2, Algorithm::EkfSlam] {
+    for alg in [
+        Algorithm::FastSlam1,
+        Algorithm::FastSlam2,
+        Algorithm::EkfSlam,
+    ] {
         let particles = if alg == Algorithm::EkfSlam { 1 } else { 10 };
         for (c, known) in [(cfg(particles, 4), true), (unknown(particles), false)] {
             let r = run(&alg, &log, &c).unwrap();
             let a = r.association.expect("a filter reports its association");
             assert_eq!(a.measurements, offered as f64, "{alg:?} known={known}");
-            assert_eq!(a.matched + a.new + a.rejected, a.measurements, "{alg:?}");
+            // means over particles: equal up to rounding
+            assert_abs_diff_eq!(
+                a.matched + a.new + a.rejected,
+                a.measurements,
+                epsilon = 1e-9
+            );
             if known {
                 assert_eq!((a.rejected, a.pruned), (0.0, 0.0), "{alg:?}");
                 assert_eq!(a.new, r.map_size as f64, "{alg:?}");

@@ -330,20 +330,29 @@ fn nearest_neighbour_associates_gates_and_creates() {
     let n = ekf
         .observe_nearest(&[m(10.0, 0.0), m(10.0, 1.0)], 9.21, 50.0, UpdateMode::Batch)
         .unwrap();
-    assert_eq!((n.new, n.matched, n.rejected, ekf.num_landmarks()), (2.0, 0.0, 0.0, 2));
+    assert_eq!(
+        (n.new, n.matched, n.rejected, ekf.num_landmarks()),
+        (2.0, 0.0, 0.0, 2)
+    );
     let before = ekf.landmark_covariance(0).unwrap();
     // a re-observation close to landmark 0: associated, no new landmark,
     // and its covariance shrinks
     let n = ekf
         .observe_nearest(&[m(10.05, 0.002)], 9.21, 50.0, UpdateMode::Batch)
         .unwrap();
-    assert_eq!((n.new, n.matched, n.rejected, ekf.num_landmarks()), (0.0, 1.0, 0.0, 2));
+    assert_eq!(
+        (n.new, n.matched, n.rejected, ekf.num_landmarks()),
+        (0.0, 1.0, 0.0, 2)
+    );
     assert!(ekf.landmark_covariance(0).unwrap().trace() < before.trace());
     // far from both (nis > 50): a new landmark with the next id
     let n = ekf
         .observe_nearest(&[m(30.0, -1.0)], 9.21, 50.0, UpdateMode::Batch)
         .unwrap();
-    assert_eq!((n.new, n.matched, ekf.landmark_ids()), (1.0, 0.0, &[0, 1, 2][..]));
+    assert_eq!(
+        (n.new, n.matched, ekf.landmark_ids()),
+        (1.0, 0.0, &[0, 1, 2][..])
+    );
     // between the gate and the new-landmark threshold: ignored
     let cov = ekf.landmark_covariance(0).unwrap();
     let s = cov[(0, 0)] + r()[(0, 0)];
@@ -352,7 +361,10 @@ fn nearest_neighbour_associates_gates_and_creates() {
     let n = ekf
         .observe_nearest(&[m(10.0 + dr, 0.0)], 9.21, 50.0, UpdateMode::Batch)
         .unwrap();
-    assert_eq!((n.new, n.matched, n.rejected, ekf.num_landmarks()), (0.0, 0.0, 1.0, 3));
+    assert_eq!(
+        (n.new, n.matched, n.rejected, ekf.num_landmarks()),
+        (0.0, 0.0, 1.0, 3)
+    );
     assert_eq!(ekf.state(), &state[..], "not associated either");
 
     // a whole simulated run: close to the known-association result, and

@@ -43,7 +43,7 @@ enum Command {
 
 #[derive(Args)]
 struct RunArgs {
-    /// Experiment config: a TOML file, or a built-in config by name (paper, paper-literal, ablation, readings, readings-two-loops, quick, floors, floors-two-loops).
+    /// Experiment config: a TOML file, or a built-in config by name (paper, paper-literal, ablation, readings, readings-two-loops, quick, floors, floors-two-loops, victoria-park, victoria-park-literal, victoria-park-quick).
     #[arg(long, default_value = "paper")]
     config: String,
     /// Output directory.
@@ -52,6 +52,9 @@ struct RunArgs {
     /// Map file (.mat with lm/wp, or X_landmarks.csv with X_waypoints.csv beside it); overrides the config's.
     #[arg(long)]
     map: Option<String>,
+    /// Directory of a recorded data set (for a config with a [data] table, e.g. victoria-park); overrides the config's.
+    #[arg(long)]
+    data: Option<String>,
     /// Runs per algorithm and particle count (also caps the sweep's and per-algorithm runs).
     #[arg(long)]
     runs: Option<usize>,
@@ -114,6 +117,7 @@ fn run_cmd(a: RunArgs) -> metapf::Result<()> {
             runs: a.runs,
             seed: a.seed,
             map: a.map,
+            data: a.data,
         },
         out: a.out,
         threads: a.threads,

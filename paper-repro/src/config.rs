@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
-pub const BUILTIN: [(&str, &str); 8] = [
+pub const BUILTIN: [(&str, &str); 11] = [
     ("paper", include_str!("../configs/paper.toml")),
     (
         "paper-literal",
@@ -34,6 +34,18 @@ pub const BUILTIN: [(&str, &str); 8] = [
     (
         "floors-two-loops",
         include_str!("../configs/floors-two-loops.toml"),
+    ),
+    (
+        "victoria-park",
+        include_str!("../configs/victoria-park.toml"),
+    ),
+    (
+        "victoria-park-literal",
+        include_str!("../configs/victoria-park-literal.toml"),
+    ),
+    (
+        "victoria-park-quick",
+        include_str!("../configs/victoria-park-quick.toml"),
     ),
 ];
 
@@ -52,8 +64,9 @@ pub enum ConfigSource {
 }
 
 impl ConfigSource {
-    /// `paper`, `paper-literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors` and
-    /// `floors-two-loops` name the built-in configs; anything
+    /// `paper`, `paper-literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors`,
+    /// `floors-two-loops`, `victoria-park`, `victoria-park-literal` and `victoria-park-quick` name the built-in configs;
+    /// anything
     /// else is a path.
     pub fn parse(s: &str) -> ConfigSource {
         if BUILTIN.iter().any(|(n, _)| *n == s) {
@@ -121,6 +134,29 @@ impl MapSource {
             MapSource::Builtin => "builtin".into(),
             MapSource::File(p) => p.display().to_string(),
         }
+    }
+}
+
+/// A recorded data set as the experiment's data (`[data]`): every run
+/// filters the same log, so runs differ only in the filter's seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedData {
+    /// The reader: `victoria-park` (the one there is today).
+    pub reader: String,
+    /// The data set's directory.
+    pub dir: PathBuf,
+    /// Fields of `metapf::dataset::victoria::LogConfig` overriding its
+    /// defaults (`seconds`, noise, range gates, GPS spike rejection).
+    pub log: toml::Table,
+}
+
+/// The recorded-data readers `[data] reader` accepts.
+pub const READERS: [&str; 1] = ["victoria-park"];
+
+impl RecordedData {
+    /// A label for reports (`victoria-park:DIR`).
+    pub fn label(&self) -> String {
+        format!("{}:{}", self.reader, self.dir.display())
     }
 }
 
@@ -205,6 +241,9 @@ pub struct Experiment {
     pub runs: usize,
     /// The map.
     pub map: MapSource,
+    /// Recorded data in place of a simulation (`[data]`); then `map`,
+    /// `sim_preset` and `sim_overrides` are unused.
+    pub recorded: Option<RecordedData>,
     /// Simulator preset name (`metapf::slam::sim::SimConfig::preset`).
     pub sim_preset: String,
     /// Simulator fields overriding the preset.
@@ -234,9 +273,9 @@ struct RawExperiment {
     seed: u64,
     runs: usize,
     particles: Vec<usize>,
-    #[serde(default = "default_map")]
-    map: String,
-    sim: toml::Table,
+    map: Option<String>,
+    sim: Option<toml::Table>,
+    data: Option<toml::Table>,
     #[serde(default)]
     slam: toml::Table,
     figures: Option<RawFigures>,
@@ -301,9 +340,6 @@ pub fn clip_message(text: &str) -> String {
 pub const MESSAGE_LINE: usize = 200;
 /// See [`clip_message`].
 pub const MESSAGE_LINES: usize = 20;
-fn default_map() -> String {
-    "builtin".into()
-}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -448,7 +484,37 @@ impl Experiment {
         )?;
         counts(&raw.particles, "particles")?;
         nonempty(&raw.name, "name")?;
-        let map = match (overrides.map.as_deref(), raw.map.as_str()) {
+        let recorded = match raw.data {
+            None => {
+                if overrides.data.is_some() {
+                    return Err(Error::config(
+                        "--data",
+                        "the experiment simulates its data ([sim]); --data applies to an \
+                         experiment with a [data] table (e.g. --config victoria-park)",
+                    ));
+                }
+                None
+            }
+            Some(t) => {
+                if raw.sim.is_some() || raw.map.is_some() {
+                    return Err(Error::config(
+                        if raw.sim.is_some() { "sim" } else { "map" },
+                        "an experiment on recorded data ([data]) has no simulator and no map: \
+                         remove it, or remove [data] to simulate",
+                    ));
+                }
+                if overrides.map.is_some() {
+                    return Err(Error::config(
+                        "--map",
+                        "the experiment runs on recorded data ([data]); --map applies to a \
+                         simulated experiment (use --data DIR to point at the data)",
+                    ));
+                }
+                Some(recorded_data(t, &source, overrides)?)
+            }
+        };
+        let raw_map = raw.map.unwrap_or_else(|| "builtin".into());
+        let map = match (overrides.map.as_deref(), raw_map.as_str()) {
             (Some("builtin"), _) | (None, "builtin") => MapSource::Builtin,
             // --map: relative to the working directory
             (Some(p), _) => MapSource::File(PathBuf::from(p)),
@@ -461,9 +527,20 @@ impl Experiment {
                 _ => PathBuf::from(p),
             }),
         };
-        let mut sim_overrides = raw.sim;
+        let mut sim_overrides = match (raw.sim, &recorded) {
+            (Some(t), _) => t,
+            (None, Some(_)) => toml::Table::new(),
+            (None, None) => {
+                return Err(Error::config(
+                    "sim",
+                    "missing: an experiment simulates its data ([sim] with a `preset`) or reads \
+                     recorded data ([data] with a `reader` and a `dir`)",
+                ));
+            }
+        };
         let sim_preset = match sim_overrides.remove("preset") {
             Some(toml::Value::String(s)) => s,
+            None if recorded.is_some() => String::new(),
             Some(v) => {
                 return Err(Error::config(
                     "sim.preset",
@@ -658,6 +735,7 @@ impl Experiment {
             seed: overrides.seed.unwrap_or(raw.seed),
             runs,
             map,
+            recorded,
             sim_preset,
             sim_overrides,
             slam: raw.slam,
@@ -673,6 +751,57 @@ impl Experiment {
     pub fn algorithm_index(&self, name: &str) -> Option<usize> {
         self.algorithms.iter().position(|a| a.name == name)
     }
+}
+
+/// `[data]`: `reader`, `dir` (relative to the config file's folder, or
+/// `--data` relative to the working directory) and the log settings.
+fn recorded_data(
+    mut t: toml::Table,
+    source: &ConfigSource,
+    overrides: &Overrides,
+) -> Result<RecordedData> {
+    let reader = match t.remove("reader") {
+        Some(toml::Value::String(r)) if READERS.contains(&r.as_str()) => r,
+        Some(v) => {
+            return Err(Error::config(
+                "data.reader",
+                format!("`{v}` is not a reader; known: {}", READERS.join(", ")),
+            ));
+        }
+        None => {
+            return Err(Error::config(
+                "data.reader",
+                format!("missing; known: {}", READERS.join(", ")),
+            ));
+        }
+    };
+    let dir = match (t.remove("dir"), overrides.data.as_deref()) {
+        (_, Some(d)) => PathBuf::from(d),
+        (Some(toml::Value::String(d)), None) => match source {
+            ConfigSource::File(cfg) if Path::new(&d).is_relative() => cfg
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from(&d), |p| p.join(&d)),
+            _ => PathBuf::from(d),
+        },
+        (Some(v), None) => {
+            return Err(Error::config(
+                "data.dir",
+                format!("expected a directory path string, got `{v}`"),
+            ));
+        }
+        (None, None) => {
+            return Err(Error::config(
+                "data.dir",
+                "missing: the directory of the data set's files (or --data DIR)",
+            ));
+        }
+    };
+    Ok(RecordedData {
+        reader,
+        dir,
+        log: t,
+    })
 }
 
 fn positive(v: usize, field: &str) -> Result<()> {
@@ -1028,6 +1157,7 @@ mod tests {
             runs: Some(3),
             seed: Some(9),
             map: None,
+            data: None,
         };
         let e = Experiment::from_toml(ConfigSource::Builtin("t".into()), &text, &o).unwrap();
         assert_eq!((e.runs, e.seed, e.sweep.unwrap().runs), (3, 9, 3));

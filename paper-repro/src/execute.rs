@@ -6,10 +6,14 @@
 //! algorithm and particle count: common random numbers) and runs the jobs in
 //! parallel on the current rayon pool, handing each result on as it finishes.
 
-use crate::config::{Experiment, MapSource, from_table, merge_tables, prefix, rename, to_table};
+use crate::config::{
+    Experiment, MapSource, RecordedData, from_table, merge_tables, prefix, rename, to_table,
+};
 use crate::jobs::Job;
 use crate::record::{MapData, RunRecord, Series};
 use crate::stats::{mean, median};
+use metapf::dataset::victoria::{self, LogConfig, VictoriaPark};
+use metapf::metrics::align::aligned_error;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
@@ -33,12 +37,18 @@ pub struct Prepared<'e> {
     /// Per algorithm: the filter and its settings (particles and seed are set
     /// per job).
     pub filters: Vec<(Algorithm, SlamConfig)>,
+    /// The recorded log every run filters (an experiment with `[data]`);
+    /// `None` when each run simulates its own.
+    pub recorded: Option<Arc<SlamLog>>,
 }
 
 /// Resolves the map, the simulator preset plus overrides and each
 /// algorithm's filter and settings, and validates them; every error names
 /// its field (`map`, `sim.<field>`, `algorithms[i].filter`, `slam.<field>`…).
 pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
+    if let Some(data) = &exp.recorded {
+        return prepare_recorded(exp, data);
+    }
     let map = match &exp.map {
         MapSource::Builtin => Map::builtin(),
         MapSource::File(p) => {
@@ -59,22 +69,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
     sim.validate().map_err(|e| prefix(e, "sim", ""))?;
     check_variances(&sim)?;
 
-    let mut filters = Vec::with_capacity(exp.algorithms.len());
-    for (i, a) in exp.algorithms.iter().enumerate() {
-        let field = format!("algorithms[{i}]");
-        let alg =
-            Algorithm::from_name(&a.filter).map_err(|e| rename(e, &format!("{field}.filter")))?;
-        let mut table = to_table(&SlamConfig::default(), "slam")?;
-        merge_tables(&mut table, exp.slam.clone());
-        merge_tables(&mut table, a.slam.clone());
-        let mut cfg: SlamConfig = from_table(table, &format!("{field}.slam"))?;
-        cfg.optimizer = a.optimizer.clone();
-        for &p in &a.particles {
-            cfg.particles = p;
-            cfg.validate().map_err(|e| prefix(e, &field, ""))?;
-        }
-        filters.push((alg, cfg));
-    }
+    let filters = filters(exp)?;
     check_sizes(exp, &map)?;
     let p = Prepared {
         exp,
@@ -82,6 +77,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
         map_data,
         sim,
         filters,
+        recorded: None,
     };
     // run 0's data: a course with no length leaves every metric undefined
     let log0 = simulate(&p.map, &p.sim, crate::jobs::data_seed(exp.seed, 0))?;
@@ -105,6 +101,90 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
         ));
     }
     check_selection_phases(&p, log0.observation_epochs())?;
+    Ok(p)
+}
+
+/// Each algorithm's filter and settings (`[slam]` merged with its own
+/// `slam`), validated for every particle count.
+fn filters(exp: &Experiment) -> Result<Vec<(Algorithm, SlamConfig)>> {
+    let mut filters = Vec::with_capacity(exp.algorithms.len());
+    for (i, a) in exp.algorithms.iter().enumerate() {
+        let field = format!("algorithms[{i}]");
+        let alg =
+            Algorithm::from_name(&a.filter).map_err(|e| rename(e, &format!("{field}.filter")))?;
+        let mut table = to_table(&SlamConfig::default(), "slam")?;
+        merge_tables(&mut table, exp.slam.clone());
+        merge_tables(&mut table, a.slam.clone());
+        let mut cfg: SlamConfig = from_table(table, &format!("{field}.slam"))?;
+        cfg.optimizer = a.optimizer.clone();
+        for &p in &a.particles {
+            cfg.particles = p;
+            cfg.validate().map_err(|e| prefix(e, &field, ""))?;
+        }
+        filters.push((alg, cfg));
+    }
+    Ok(filters)
+}
+
+/// [`prepare`] for an experiment on recorded data: reads the data set once
+/// (every run filters the same log) and checks the filters against it.
+fn prepare_recorded<'e>(exp: &'e Experiment, data: &RecordedData) -> Result<Prepared<'e>> {
+    let mut table = to_table(&LogConfig::default(), "data")?;
+    merge_tables(&mut table, data.log.clone());
+    let cfg: LogConfig = from_table(table, "data")?;
+    cfg.validate().map_err(|e| prefix(e, "data", ""))?;
+    let field = if exp.overrides.data.is_some() {
+        "--data"
+    } else {
+        "data.dir"
+    };
+    if !data.dir.is_dir() {
+        return Err(Error::config(
+            field,
+            format!(
+                "`{}` is not a directory (the {} data set's files: {}, {}, {})",
+                data.dir.display(),
+                data.reader,
+                victoria::INPUTS,
+                victoria::MEASUREMENTS,
+                victoria::GPS
+            ),
+        ));
+    }
+    let vp = VictoriaPark::load(&data.dir).map_err(|e| rename(e, field))?;
+    let log = vp
+        .to_timed_log(&cfg)
+        .map_err(|e| prefix(e, "data", ""))?
+        .log;
+    if log.truth.len() < 3 {
+        return Err(Error::config(
+            "data.seconds",
+            format!(
+                "the log has {} GPS fixes; the rigid alignment the metric needs takes at least 3",
+                log.truth.len()
+            ),
+        ));
+    }
+    let filters = filters(exp)?;
+    let map = Map {
+        landmarks: Vec::new(),
+        waypoints: Vec::new(),
+    };
+    check_sizes(exp, &map)?;
+    let p = Prepared {
+        exp,
+        map,
+        map_data: MapData {
+            source: data.label(),
+            landmarks: Vec::new(),
+            waypoints: Vec::new(),
+        },
+        sim: SimConfig::default(),
+        filters,
+        recorded: Some(Arc::new(log)),
+    };
+    let epochs = p.recorded.as_ref().map_or(0, |l| l.observation_epochs());
+    check_selection_phases(&p, epochs)?;
     Ok(p)
 }
 
@@ -292,6 +372,9 @@ pub type Done<'a> = dyn Fn(&Job, RunRecord, Option<Series>) -> Result<()> + Sync
 /// only the logs of the runs in progress are held (about one per thread), and
 /// no result is kept here: `done` streams it to disk.
 pub fn run_jobs(p: &Prepared<'_>, jobs: &[Job], done: &Done<'_>) -> Result<()> {
+    if let Some(log) = &p.recorded {
+        return run_recorded(p, log, jobs, done);
+    }
     let runs = jobs.iter().map(|j| j.run + 1).max().unwrap_or(0);
     let logs: Vec<Mutex<Option<Arc<SlamLog>>>> = (0..runs).map(|_| Mutex::new(None)).collect();
     let left: Vec<AtomicUsize> = (0..runs).map(|_| AtomicUsize::new(0)).collect();
@@ -329,14 +412,93 @@ pub fn run_jobs(p: &Prepared<'_>, jobs: &[Job], done: &Done<'_>) -> Result<()> {
     })
 }
 
+/// [`run_jobs`] on recorded data: every job filters `log`. Each job runs on
+/// one thread of its own (a worker per thread of the current pool, each with
+/// a one-thread pool inside, so a filter's own parallel loops stay on it), so
+/// its thread CPU time is the job's CPU cost (`cpu_s`), unmixed with other
+/// jobs' work; the results do not depend on it (they are the same to the bit
+/// with any thread count). Jobs start in job order; the first error stops
+/// the workers from taking more.
+fn run_recorded(p: &Prepared<'_>, log: &SlamLog, jobs: &[Job], done: &Done<'_>) -> Result<()> {
+    let workers = rayon::current_num_threads().min(jobs.len()).max(1);
+    let next = AtomicUsize::new(0);
+    let failed: Mutex<Option<Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                let fail = |e: Error| {
+                    let mut f = failed.lock().unwrap_or_else(|e| e.into_inner());
+                    f.get_or_insert(e);
+                };
+                let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                    Ok(pool) => pool,
+                    Err(e) => return fail(Error::input("a worker's thread pool", e.to_string())),
+                };
+                loop {
+                    if failed.lock().unwrap_or_else(|e| e.into_inner()).is_some() {
+                        return;
+                    }
+                    let Some(job) = jobs.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                        return;
+                    };
+                    let ran = pool.install(|| {
+                        let start = cpu_time::ThreadTime::now();
+                        run_one(p, job, log).map(|(mut record, series)| {
+                            record.cpu_s = Some(start.elapsed().as_secs_f64());
+                            (record, series)
+                        })
+                    });
+                    let result = ran
+                        .map_err(|e| {
+                            let a = &p.exp.algorithms[job.algorithm].name;
+                            Error::input(
+                                format!("`{a}`, {} particles, run {}", job.particles, job.run),
+                                e.to_string(),
+                            )
+                        })
+                        .and_then(|(record, series)| done(job, record, series));
+                    if let Err(e) = result {
+                        return fail(e);
+                    }
+                }
+            });
+        }
+    });
+    match failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
 fn run_one(p: &Prepared<'_>, job: &Job, log: &SlamLog) -> Result<(RunRecord, Option<Series>)> {
     let spec = &p.exp.algorithms[job.algorithm];
     let (alg, template) = &p.filters[job.algorithm];
     let mut cfg = template.clone();
     cfg.particles = job.particles;
     cfg.seed = job.filter_seed;
-    let r = run(alg, log, &cfg)?;
-    let record = record_of(spec.name.clone(), job, &cfg, &r);
+    let mut r = run(alg, log, &cfg)?;
+    let mut max_error = None;
+    if p.recorded.is_some() {
+        // recorded data: the error against the reference (GPS) after the
+        // rigid 2-D fit of the whole path, in place of the raw error; the
+        // figures get the aligned path
+        let est: Vec<_> = r.estimates.iter().map(|e| e.xy()).collect();
+        let reference: Vec<_> = log.truth.iter().map(|f| f.xy).collect();
+        let aligned = aligned_error(&est, &reference)?;
+        let t = aligned.transform;
+        for e in r.estimates.iter_mut() {
+            let q = t.apply(&e.xy());
+            (e.x, e.y) = (q.x, q.y);
+        }
+        for (pe, (e, f)) in r.pe.iter_mut().zip(r.estimates.iter().zip(&log.truth)) {
+            let d = e.xy() - f.xy;
+            *pe = [d.x.abs(), d.y.abs(), d.norm()];
+        }
+        r.robot_rmse = aligned.rmse;
+        max_error = Some(aligned.max);
+    }
+    let mut record = record_of(spec.name.clone(), job, &cfg, &r);
+    record.max_error = max_error;
     let series = job
         .series
         .then(|| series_of(spec.name.clone(), job, log, &r));
@@ -380,6 +542,9 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         last_improvement_mean: last_improvement_mean(&r.optimizer),
         strategy: r.strategy.clone(),
         selected_at: r.selected_at,
+        association: r.association,
+        max_error: None,
+        cpu_s: None,
         wall_time_s: r.wall_time_s,
     }
 }

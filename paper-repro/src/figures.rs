@@ -165,10 +165,13 @@ pub fn write_all(
             &dir.join("fig3_robot_pe.svg"),
             &fig3_robot_pe(&runs, &colours, fig.particles)?,
         )?;
-        write_text(
-            &dir.join("fig4_landmark_pe.svg"),
-            &fig4_landmark_pe(&runs, &colours, fig.particles)?,
-        )?;
+        // recorded data has no true map to measure landmarks against
+        if exp.recorded.is_none() {
+            write_text(
+                &dir.join("fig4_landmark_pe.svg"),
+                &fig4_landmark_pe(&runs, &colours, fig.particles)?,
+            )?;
+        }
     }
     if let Some(sw) = &exp.sweep {
         let mut lines = Vec::new();
@@ -199,7 +202,7 @@ pub fn write_all(
         .map(|(&(a, p), c)| {
             let spec = &exp.algorithms[a];
             let n = spec.particles_label(p);
-            let floor = if crate::floors::is_floor(spec, p) {
+            let floor = if exp.recorded.is_none() && crate::floors::is_floor(spec, p) {
                 " [floor]"
             } else {
                 ""

@@ -77,9 +77,9 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
                 && let Some((lo, hi)) = d.ci_bounds()
             {
                 let beyond = if lo > 0.0 {
-                    "wins beyond noise"
+                    format!("{} better beyond noise", name(best))
                 } else {
-                    "within noise"
+                    "within noise".to_string()
                 };
                 let _ = write!(
                     s,
@@ -98,6 +98,14 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         .filter(|((a, p), _)| is_floor(&exp.algorithms[*a], *p))
         .filter_map(|(&k, c)| tables::summarize(c, Metric::RobotRmse).map(|sm| (k, sm)))
         .collect();
+    if exp.recorded.is_some() {
+        let _ = writeln!(
+            s,
+            "\nNo floor on recorded data: there is no true path to compute one from (EKF-SLAM is a \
+             reference filter here).\n"
+        );
+        return s;
+    }
     if floors.is_empty() {
         let _ = writeln!(s, "\nNo floor in this experiment.\n");
         return s;

@@ -173,6 +173,9 @@ mod tests {
             last_improvement_mean: None,
             strategy: None,
             selected_at: None,
+            association: None,
+            max_error: None,
+            cpu_s: None,
             wall_time_s: 0.5,
         }
     }

@@ -9,7 +9,7 @@
 //! - [`config`]: experiment TOML and its validation;
 //! - [`jobs`]: the job list, seeds (common random numbers) and sharding;
 //! - [`execute`]: runs jobs in parallel through metapf's SLAM API (the only
-//!   module that touches it);
+//!   module that calls it);
 //! - [`record`]: what a run leaves behind (`runs.jsonl`, `series.jsonl`,
 //!   `run.json` / `shard.json`), with [`float`] for NaN and infinities;
 //! - [`journal`], [`output`], [`manifest`]: each finished run streamed to a
@@ -17,7 +17,8 @@
 //!   place, `--resume`), and the manifest with a digest per file;
 //!   [`crash`]: the write path's steps and the hooks that kill a run at one;
 //! - [`progress`]: a bar on a terminal, log lines with ETA elsewhere;
-//! - [`stats`], [`tables`], [`figures`], [`report`], [`floors`]: computed from those files;
+//! - [`stats`], [`tables`], [`figures`], [`report`], [`floors`], [`recorded`]: computed from
+//!   those files ([`recorded`]: the sections of an experiment on recorded data);
 //! - [`merge`]: shard outputs → the same tables, figures and report.
 #![warn(missing_docs)]
 
@@ -35,6 +36,7 @@ pub mod merge;
 pub mod output;
 pub mod progress;
 pub mod record;
+pub mod recorded;
 pub mod report;
 pub mod stats;
 pub mod tables;

@@ -6,6 +6,7 @@
 //! Everything the tables, figures and report show is computed from these
 //! three files, so `paper-repro merge` can rebuild them from shard outputs.
 
+use metapf::slam::run::AssociationCounts;
 use metapf::{Error, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -83,6 +84,28 @@ pub struct RunRecord {
     pub strategy: Option<String>,
     /// When it was selected (generation or filter step), if any.
     pub selected_at: Option<usize>,
+    /// What the data association did (`metapf::slam::run::AssociationCounts`:
+    /// measurements matched, new, rejected, landmarks pruned; per particle);
+    /// absent for the smoother and in older records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub association: Option<AssociationCounts>,
+    /// Largest error of the aligned path against the reference (m), on
+    /// recorded data (where `robot_rmse` is the RMSE after the same rigid
+    /// alignment).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::float::opt"
+    )]
+    pub max_error: Option<f64>,
+    /// CPU seconds of the run on its own thread (recorded data, where each
+    /// job runs on one thread; a timing field).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::float::opt"
+    )]
+    pub cpu_s: Option<f64>,
     /// Wall-clock time of the filter run (s) (a timing field: it differs
     /// between otherwise identical runs).
     #[serde(with = "crate::float::num")]
@@ -94,6 +117,7 @@ impl RunRecord {
     pub fn without_timing(&self) -> RunRecord {
         RunRecord {
             wall_time_s: 0.0,
+            cpu_s: self.cpu_s.map(|_| 0.0),
             ..self.clone()
         }
     }
@@ -152,6 +176,9 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// `--map FILE`.
     pub map: Option<String>,
+    /// `--data DIR` (an experiment on recorded data).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<String>,
 }
 
 /// The machine an invocation ran on.

@@ -35,7 +35,11 @@ pub fn render(
     what_was_run(&mut s, exp, info, jobs_total);
     results(&mut s, exp, &cells);
     discussion(&mut s, exp, &cells);
-    known_differences(&mut s);
+    if exp.recorded.is_some() {
+        crate::recorded::notes(&mut s);
+    } else {
+        known_differences(&mut s);
+    }
     s += &crate::floors::verdict(exp, &cells);
     let _ = writeln!(s, "{RUN_INFO_MARKER}\n");
     run_information(&mut s, exp, infos, records);
@@ -51,26 +55,41 @@ fn what_was_run(s: &mut String, exp: &Experiment, info: &RunInfo, jobs_total: us
         exp.name
     );
     let o = &exp.overrides;
-    if o.runs.is_some() || o.seed.is_some() || o.map.is_some() {
+    if o.runs.is_some() || o.seed.is_some() || o.map.is_some() || o.data.is_some() {
         let _ = writeln!(
             s,
-            "- Command-line overrides: runs {:?}, seed {:?}, map {:?}.",
-            o.runs, o.seed, o.map
+            "- Command-line overrides: runs {:?}, seed {:?}, map {:?}, data {:?}.",
+            o.runs, o.seed, o.map, o.data
         );
     }
-    let _ = writeln!(
-        s,
-        "- Map: `{}` — {} landmarks, {} waypoints.",
-        info.map.source,
-        info.map.landmarks.len(),
-        info.map.waypoints.len()
-    );
-    let ov = if exp.sim_overrides.is_empty() {
-        "no overrides".to_string()
+    if let Some(d) = &exp.recorded {
+        let _ = writeln!(
+            s,
+            "- Data: the recorded log `{}` (reader `{}`), settings {}; the reference is its GPS, \
+             and every path is aligned to it by a rigid 2-D fit before its error is taken.",
+            d.dir.display(),
+            d.reader,
+            if d.log.is_empty() {
+                "the reader's defaults".to_string()
+            } else {
+                format!("`{}` over the reader's defaults", inline(&d.log))
+            }
+        );
     } else {
-        format!("overrides `{}`", inline(&exp.sim_overrides))
-    };
-    let _ = writeln!(s, "- Simulator: preset `{}`, {ov}.", exp.sim_preset);
+        let _ = writeln!(
+            s,
+            "- Map: `{}` — {} landmarks, {} waypoints.",
+            info.map.source,
+            info.map.landmarks.len(),
+            info.map.waypoints.len()
+        );
+        let ov = if exp.sim_overrides.is_empty() {
+            "no overrides".to_string()
+        } else {
+            format!("overrides `{}`", inline(&exp.sim_overrides))
+        };
+        let _ = writeln!(s, "- Simulator: preset `{}`, {ov}.", exp.sim_preset);
+    }
     let _ = writeln!(
         s,
         "- Filter settings (`[slam]`): {}.",
@@ -80,13 +99,23 @@ fn what_was_run(s: &mut String, exp: &Experiment, info: &RunInfo, jobs_total: us
             format!("`{}`", inline(&exp.slam))
         }
     );
-    let _ = writeln!(
-        s,
-        "- Seeds: base seed {}. Run k of every algorithm and particle count filters the same simulated data \
-         (data seed derived from (seed, k): common random numbers); each filter's own seed is derived from \
-         (seed, k, algorithm name, particles).",
-        exp.seed
-    );
+    if exp.recorded.is_some() {
+        let _ = writeln!(
+            s,
+            "- Seeds: base seed {}. Every run filters the same recorded log; each filter's own seed is \
+             derived from (seed, k, algorithm name, particles), so runs differ only in the filter's \
+             randomness (the data seed of a record is unused).",
+            exp.seed
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "- Seeds: base seed {}. Run k of every algorithm and particle count filters the same simulated data \
+             (data seed derived from (seed, k): common random numbers); each filter's own seed is derived from \
+             (seed, k, algorithm name, particles).",
+            exp.seed
+        );
+    }
     let _ = writeln!(s, "- Jobs (filter runs): {jobs_total}.");
     if let Some(f) = &exp.figures {
         let _ = writeln!(
@@ -168,7 +197,11 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
          particle and epoch): after it, a search's best objective value no longer changed.\n"
     );
     let _ = writeln!(s, "{}", tables::summary_table(exp, cells, true).markdown());
-    if exp.algorithms.len() > 1 {
+    if exp.recorded.is_some() {
+        s.push_str(&crate::recorded::sections(exp, cells));
+    }
+    // recorded data: the paired differences are in the recorded sections
+    if exp.algorithms.len() > 1 && exp.recorded.is_none() {
         let base = &exp.algorithms[0].name;
         let _ = writeln!(s, "### Paired differences against {base}\n");
         let _ = writeln!(
@@ -225,6 +258,9 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
                     "Fig. 4 — landmark positioning error in X and Y",
                 ),
             ] {
+                if exp.recorded.is_some() && f == "fig4_landmark_pe.svg" {
+                    continue; // no true map
+                }
                 let _ = writeln!(s, "- [{what}]({f})");
             }
         }

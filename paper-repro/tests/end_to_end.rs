@@ -394,6 +394,7 @@ fn paper_map_from_shared_data() {
         runs: Some(1),
         seed: None,
         map: Some(map.to_string()),
+        data: None,
     };
     run(&o).unwrap();
     let info: paper_repro::record::RunInfo =

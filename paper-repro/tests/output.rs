@@ -263,12 +263,23 @@ fn a_map_without_landmarks_runs_end_to_end_and_its_nan_round_trips() {
 
 #[test]
 fn a_selection_phase_no_run_can_finish_is_an_error() {
+    // the recorded-data configs name their data relative to the repository's
+    // parent; tests run in the package's folder
+    let data = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/victoria-park"
+    );
     for (name, _) in paper_repro::config::BUILTIN {
-        let exp = paper_repro::config::Experiment::load(
-            &ConfigSource::parse(name),
-            &Overrides::default(),
-        )
-        .unwrap();
+        let mut overrides = Overrides::default();
+        if name.starts_with("victoria-park") {
+            if !Path::new(data).is_dir() {
+                eprintln!("skipping {name}: {data} not present");
+                continue;
+            }
+            overrides.data = Some(data.into());
+        }
+        let exp =
+            paper_repro::config::Experiment::load(&ConfigSource::parse(name), &overrides).unwrap();
         paper_repro::execute::prepare(&exp).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     let quick = paper_repro::config::BUILTIN

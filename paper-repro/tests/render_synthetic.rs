@@ -58,6 +58,9 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         last_improvement_mean: None,
         strategy: (alg == "Better").then(|| "best/1".to_string()),
         selected_at: None,
+        association: None,
+        max_error: None,
+        cpu_s: None,
         wall_time_s: 0.5,
     }
 }

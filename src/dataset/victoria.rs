@@ -353,6 +353,7 @@ pub fn association() -> Association {
 /// assert!(bad.validate().is_err());
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LogConfig {
     /// Detections closer than this are dropped \[m\] (default 5).
     pub range_min: f64,

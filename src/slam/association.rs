@@ -143,7 +143,6 @@ impl Association {
     }
 }
 
-
 /// What the data association did over a run: measurements seen, matched to
 /// a landmark, turned into new landmarks, rejected (between the gate and the
 /// new-landmark threshold, or a repeated match) and landmarks pruned. A

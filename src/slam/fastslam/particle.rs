@@ -239,7 +239,11 @@ mod tests {
                 &matched, epoch, range, min_obs, after, max_misses, &mut keys,
             );
             assert_eq!(gone, gone_flat);
-            assert_eq!(gone, before - tree.map.len(), "the count is what left the map");
+            assert_eq!(
+                gone,
+                before - tree.map.len(),
+                "the count is what left the map"
+            );
             assert_eq!(landmarks(&tree), landmarks(&flat));
             assert!(tree.map.bounds_are_exact());
             removed += before - tree.map.len();
