@@ -60,6 +60,7 @@ pub fn prepare(exp: &Experiment) -> Result<Prepared<'_>> {
         source: exp.map.label(),
         landmarks: map.landmarks.iter().map(|p| [p.x, p.y]).collect(),
         waypoints: map.waypoints.iter().map(|p| [p.x, p.y]).collect(),
+        data_sha256: None,
     };
 
     let preset = SimConfig::preset(&exp.sim_preset).map_err(|e| prefix(e, "sim.preset", ""))?;
@@ -178,6 +179,7 @@ fn prepare_recorded<'e>(exp: &'e Experiment, data: &RecordedData) -> Result<Prep
             source: data.label(),
             landmarks: Vec::new(),
             waypoints: Vec::new(),
+            data_sha256: Some(data_digest(&data.dir, &cfg)?),
         },
         sim: SimConfig::default(),
         filters,
@@ -186,6 +188,20 @@ fn prepare_recorded<'e>(exp: &'e Experiment, data: &RecordedData) -> Result<Prep
     let epochs = p.recorded.as_ref().map_or(0, |l| l.observation_epochs());
     check_selection_phases(&p, epochs)?;
     Ok(p)
+}
+
+/// SHA-256 of the Victoria Park files and the effective log settings.
+fn data_digest(dir: &std::path::Path, cfg: &LogConfig) -> Result<String> {
+    let mut parts = Vec::new();
+    for f in [victoria::INPUTS, victoria::MEASUREMENTS, victoria::GPS] {
+        let p = dir.join(f);
+        parts.push(
+            std::fs::read(&p).map_err(|e| Error::file(p.display().to_string(), e.to_string()))?,
+        );
+    }
+    parts.push(serde_json::to_vec(cfg).map_err(|e| Error::input("data", e.to_string()))?);
+    let refs: Vec<&[u8]> = parts.iter().map(Vec::as_slice).collect();
+    Ok(crate::manifest::sha256_parts(&refs))
 }
 
 /// Refuses a MATLAB v7.3 `.mat` (an HDF5 file, which the MAT reader does

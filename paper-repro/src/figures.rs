@@ -687,6 +687,7 @@ mod tests {
             source: "test".into(),
             landmarks: vec![[1.0, 2.5], [3.0, 3.0], [5.2, -1.1]],
             waypoints: vec![[0.0, 0.0], [20.0, 1.0]],
+            data_sha256: None,
         }
     }
 

@@ -64,7 +64,8 @@ pub struct Identity {
     pub jobs_run: usize,
 }
 
-fn sha256_parts(parts: &[&[u8]]) -> String {
+/// SHA-256 of `parts`, each length-prefixed.
+pub fn sha256_parts(parts: &[&[u8]]) -> String {
     let mut h = Sha256::new();
     for part in parts {
         // length-prefixed, so no two different lists hash alike
@@ -97,7 +98,10 @@ impl Identity {
         };
         let config_sha256 = sha256_parts(&[config.as_bytes()]);
         let coords = serde_json::to_string(&(&map.landmarks, &map.waypoints)).unwrap_or_default();
-        let map_sha256 = sha256_parts(&[coords.as_bytes()]);
+        let map_sha256 = match &map.data_sha256 {
+            None => sha256_parts(&[coords.as_bytes()]),
+            Some(d) => sha256_parts(&[coords.as_bytes(), d.as_bytes()]),
+        };
         let experiment_sha256 = sha256_parts(&[
             config_sha256.as_bytes(),
             map_sha256.as_bytes(),

@@ -165,6 +165,11 @@ pub struct MapData {
     /// Waypoints (m).
     #[serde(with = "crate::float::pairs")]
     pub waypoints: Vec<[f64; 2]>,
+    /// Recorded data: SHA-256 of the data set's files and of the log
+    /// settings, so that the experiment's identity (and `--resume`) knows
+    /// the data by content, not by its directory's name. `None` for a map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_sha256: Option<String>,
 }
 
 /// The command-line overrides applied on top of a config file.

@@ -273,3 +273,35 @@ fn bad_recorded_input_names_its_field() {
         assert!(!out.exists(), "{name}: nothing written");
     }
 }
+
+/// The experiment's identity knows the data by content: the same files
+/// under another spelling of the directory give the same identity, a copy
+/// with one changed byte another.
+#[test]
+fn the_identity_follows_the_data_not_its_path() {
+    let Some(data) = data_dir() else { return };
+    let identity = |dir: &Path| {
+        let exp = paper_repro::config::Experiment::load(
+            &ConfigSource::parse("victoria-park-quick"),
+            &Overrides {
+                data: Some(dir.display().to_string()),
+                ..Overrides::default()
+            },
+        )
+        .unwrap();
+        let p = paper_repro::execute::prepare(&exp).unwrap();
+        paper_repro::manifest::Identity::new(&exp, &p.map_data, None, (1, 1)).experiment_sha256
+    };
+    let here = identity(&data);
+    assert_eq!(here, identity(&data.join("..").join("victoria-park")));
+    let copy = tmp("recorded", "copy");
+    for f in ["inputs.dat", "measurements.dat", "gps.dat"] {
+        std::fs::copy(data.join(f), copy.join(f)).unwrap();
+    }
+    assert_eq!(here, identity(&copy), "a byte-identical copy is the same data");
+    let gps = copy.join("gps.dat");
+    let mut text = read(&gps);
+    text.push_str("\n");
+    std::fs::write(&gps, text).unwrap();
+    assert_ne!(here, identity(&copy), "changed data, another experiment");
+}

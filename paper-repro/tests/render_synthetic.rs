@@ -114,6 +114,7 @@ fn tables_and_report_from_synthetic_records() {
             source: "test".into(),
             landmarks: vec![[1.0, 1.0], [3.0, 0.0]],
             waypoints: vec![[2.0, 1.0]],
+            data_sha256: None,
         },
         shard: None,
         jobs_total: jobs.len(),
