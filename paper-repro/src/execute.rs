@@ -514,7 +514,14 @@ fn run_one(p: &Prepared<'_>, job: &Job, log: &SlamLog) -> Result<(RunRecord, Opt
         max_error = Some(aligned.max);
     }
     let mut record = record_of(spec.name.clone(), job, &cfg, &r);
-    record.max_error = max_error;
+    if p.recorded.is_some() {
+        record.max_error = max_error;
+        // the filter's covariance lives in its own frame and the reference
+        // has noise of its own: no NEES against GPS
+        record.nees_mean = None;
+        record.nees_median = None;
+        record.nees_undefined = r.nees.len();
+    }
     let series = job
         .series
         .then(|| series_of(spec.name.clone(), job, log, &r));

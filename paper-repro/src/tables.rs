@@ -320,7 +320,12 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
     for (&(a, p), cell) in cells {
         let r = summarize(cell, Metric::RobotRmse);
         let l = summarize(cell, Metric::LandmarkRmse);
-        let d = diagnostics(cell);
+        let mut d = diagnostics(cell);
+        if exp.recorded.is_some() {
+            // no NEES against a reference in another frame with noise of
+            // its own (records written before this rule may hold one)
+            (d.nees, d.nees_median) = (None, None);
+        }
         let winners: Vec<String> = d
             .strategies
             .iter()

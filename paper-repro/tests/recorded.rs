@@ -90,6 +90,11 @@ fn recorded_data_runs_end_to_end_with_its_metric_and_counts() {
         assert!(r.robot_rmse > 0.0 && r.robot_rmse <= max, "RMS <= max");
         assert!(r.cpu_s.is_some_and(|c| c > 0.0), "{}", r.algorithm);
         assert!(r.landmark_rmse.is_nan(), "no true map");
+        assert_eq!(
+            (r.nees_mean, r.nees_median),
+            (None, None),
+            "no NEES against GPS"
+        );
     }
     // the metric, recomputed from the figure runs' series: the aligned
     // path against the reference has the record's RMSE, and aligning it
@@ -298,7 +303,11 @@ fn the_identity_follows_the_data_not_its_path() {
     for f in ["inputs.dat", "measurements.dat", "gps.dat"] {
         std::fs::copy(data.join(f), copy.join(f)).unwrap();
     }
-    assert_eq!(here, identity(&copy), "a byte-identical copy is the same data");
+    assert_eq!(
+        here,
+        identity(&copy),
+        "a byte-identical copy is the same data"
+    );
     let gps = copy.join("gps.dat");
     let mut text = read(&gps);
     text.push_str("\n");
