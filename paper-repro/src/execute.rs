@@ -521,6 +521,7 @@ fn run_one(p: &Prepared<'_>, job: &Job, log: &SlamLog) -> Result<(RunRecord, Opt
         record.nees_mean = None;
         record.nees_median = None;
         record.nees_undefined = r.nees.len();
+        record.nees_in_band = None;
     }
     let series = job
         .series
@@ -545,6 +546,7 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         nees_mean: mean(&finite_nees),
         nees_median: median(&finite_nees),
         nees_undefined: r.nees.len() - finite_nees.len(),
+        nees_in_band: crate::floors::share_in_band(&finite_nees),
         ess_mean: mean(&r.ess_before_resample),
         ess_min: r.ess_before_resample.iter().copied().reduce(f64::min),
         resamples: r.resamples,

@@ -36,6 +36,22 @@ pub fn nees_band(runs: usize) -> (f64, f64) {
     (wh(-z) / runs as f64, wh(z) / runs as f64)
 }
 
+/// The two-sided 95 % band of one fix's pose NEES for a consistent filter:
+/// the 2.5 % and 97.5 % quantiles of χ²(3) (0.2158 and 9.3484).
+pub fn nees_fix_band() -> (f64, f64) {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let chi = ChiSquared::new(3.0).expect("3 degrees of freedom");
+    (chi.inverse_cdf(0.025), chi.inverse_cdf(0.975))
+}
+
+/// The share of `nees` (one value per fix) inside [`nees_fix_band`];
+/// `None` for no values.
+pub fn share_in_band(nees: &[f64]) -> Option<f64> {
+    let (lo, hi) = nees_fix_band();
+    let inside = nees.iter().filter(|&&v| lo <= v && v <= hi).count();
+    (!nees.is_empty()).then(|| inside as f64 / nees.len() as f64)
+}
+
 /// Standard error of a summary's mean.
 fn se(s: &Summary) -> Option<f64> {
     s.std.map(|sd| sd / (s.n as f64).sqrt())
@@ -114,14 +130,17 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         s,
         "\n### Floors (robot RMSE)\n\nMean over runs with its standard error (SE) and 95 % CI, \
          sqrt(mean MSE) with its 95 % CI, and the mean pose NEES (over time and runs) beside the \
-         95 % band of a consistent filter's run-averaged NEES (χ² with 3 dof; see `floors::nees_band`). \
-         The smoother has no pose covariance: no NEES.\n"
+         95 % band of a consistent filter's run-averaged NEES (χ² with 3 dof; see `floors::nees_band`), \
+         the median NEES, and the share of fixes whose NEES lies in the per-fix 95 % band of χ²(3) \
+         (95 % for a consistent filter; `floors::nees_fix_band`). A particle filter with many \
+         particles is the filtering floor only where that share is near 95 %. The smoother has \
+         no pose covariance: no NEES.\n"
     );
     let _ = writeln!(
         s,
-        "| Floor | Runs | Mean [m] | SE [m] | 95 % CI [m] | sqrt(mean MSE) [m] | its 95 % CI [m] | NEES mean | NEES 95 % band |"
+        "| Floor | Runs | Mean [m] | SE [m] | 95 % CI [m] | sqrt(mean MSE) [m] | its 95 % CI [m] | NEES mean | NEES 95 % band | NEES median | Fixes in 95 % band |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for ((a, p), sm) in &floors {
         let cell = &cells[&(*a, *p)];
         let ci = sm
@@ -129,8 +148,12 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
             .map_or("—".into(), |(l, h)| format!("[{l:.4}, {h:.4}]"));
         let (rms, rci) = root_mean_square(cell, Metric::RobotRmse).unwrap_or((f64::NAN, None));
         let rci = rci.map_or("—".into(), |(l, h)| format!("[{l:.4}, {h:.4}]"));
-        let nees = tables::diagnostics(cell).nees;
-        let (nees, band) = match nees {
+        let d = tables::diagnostics(cell);
+        let median = d.nees_median.map_or("—".into(), |v| format!("{v:.3}"));
+        let in_band = d
+            .nees_in_band
+            .map_or("—".into(), |v| format!("{:.1} %", 100.0 * v));
+        let (nees, band) = match d.nees {
             Some(n) => {
                 let (l, h) = nees_band(cell.len());
                 (format!("{n:.3}"), format!("[{l:.3}, {h:.3}]"))
@@ -139,7 +162,7 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.4} | {} | {ci} | {rms:.4} | {rci} | {nees} | {band} |",
+            "| {} | {} | {:.4} | {} | {ci} | {rms:.4} | {rci} | {nees} | {band} | {median} | {in_band} |",
             tables::md_cell(&label(*a, *p)),
             sm.n,
             sm.mean,
@@ -166,44 +189,88 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
     }
     let _ = writeln!(
         s,
-        "\n### The paper's robot RMSE against the floors\n\nPaper values from {source}. \
-         (paper − floor mean) / SE of the floor mean: \
-         “below” = the paper's number lies below the floor. No estimator can beat the filtering floor's \
-         expected error under the same model (the smoother, which also uses the future, only bounds \
-         offline methods).\n"
+        "\n### The paper's robot RMSE against the floors\n\n{}Paper values from {source}; Table 1 \
+         of the paper gives 30 independent runs, so each value is read as a 30-run mean. z = (paper \
+         − floor mean) / SE: first with the floor's SE only (as if the paper's value were exact), \
+         then with both, sqrt(SE(floor)² + s²/30), s being this experiment's run-to-run spread of \
+         the same row (— where it has no such row). \"Runs below\" is the share of the floor's runs \
+         whose RMSE is below the paper's value: where the paper's value is a single run, that is how \
+         rare it would be for the floor. No estimator can beat the filtering floor's expected error \
+         under the same model (the smoother, which also uses the future, only bounds offline \
+         methods).\n",
+        comparability(exp)
     );
-    let heads: Vec<String> = floors
-        .iter()
-        .map(|((a, p), _)| tables::md_cell(&label(*a, *p)))
-        .collect();
-    let _ = writeln!(s, "| Paper row | Paper [m] | {} |", heads.join(" | "));
-    let _ = writeln!(s, "|---|---|{}", "---|".repeat(heads.len()));
-    for (row, q) in rows {
-        let cols: Vec<String> = floors
-            .iter()
-            .map(|(_, sm)| match se(sm) {
-                Some(e) if e > 0.0 => {
+    let _ = writeln!(
+        s,
+        "| Paper row | Paper [m] | Floor | Floor mean [m] | z, floor SE | z, both SEs | Floor runs below |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for (name, p, q) in rows {
+        // this experiment's spread of the same row, if it has the row
+        let own_sd = exp
+            .algorithm_index(&name)
+            .and_then(|a| cells.get(&(a, p)))
+            .and_then(|c| tables::summarize(c, Metric::RobotRmse))
+            .and_then(|sm| sm.std);
+        let row = tables::md_cell(&format!("{name} ({p})"));
+        for ((a, fp), sm) in &floors {
+            let z = |e: f64| {
+                if e > 0.0 {
                     let z = (q - sm.mean) / e;
                     let side = if z < 0.0 { "below" } else { "above" };
-                    format!("{side} by {:.1} SE", z.abs())
+                    format!("{side} by {:.1}", z.abs())
+                } else {
+                    "—".into()
                 }
+            };
+            let floor_se = se(sm);
+            let only = floor_se.map_or("—".into(), z);
+            let both = match (floor_se, own_sd) {
+                (Some(e), Some(sd)) => z((e * e + sd * sd / PAPER_RUNS).sqrt()),
                 _ => "—".into(),
-            })
-            .collect();
-        let row = tables::md_cell(&row);
-        let _ = writeln!(s, "| {row} | {q:.4} | {} |", cols.join(" | "));
+            };
+            let runs = &cells[&(*a, *fp)];
+            let below = runs.iter().filter(|r| Metric::RobotRmse.of(r) < q).count();
+            let _ = writeln!(
+                s,
+                "| {row} | {q:.4} | {} | {:.4} | {only} | {both} | {below} of {} |",
+                tables::md_cell(&label(*a, *fp)),
+                sm.mean,
+                runs.len()
+            );
+        }
     }
     let _ = writeln!(s);
     s
 }
 
-/// `("name (particles)", paper robot RMSE)` for every published value.
-fn paper_rows(exp: &Experiment) -> Vec<(String, f64)> {
+/// The paper's runs per value (its Table 1: 30 independent runs).
+const PAPER_RUNS: f64 = 30.0;
+
+/// Whether the paper's numbers can be set against this experiment's floors:
+/// only on the paper's map (a sentence to open the section with, or none).
+fn comparability(exp: &Experiment) -> String {
+    match &exp.map {
+        crate::config::MapSource::Builtin => "**Not comparable:** this experiment runs on the \
+             built-in map, not the paper's, so its floors belong to another map; the rows below \
+             only show the layout. Run with `--map ../shared/data/example_webmap.mat` for the \
+             comparison. "
+            .into(),
+        crate::config::MapSource::File(f) => format!(
+            "Map: `{}` (the comparison holds where this is the paper's map, \
+             `example_webmap.mat`). ",
+            f.display()
+        ),
+    }
+}
+
+/// `(name, particles, paper robot RMSE)` for every published value.
+fn paper_rows(exp: &Experiment) -> Vec<(String, usize, f64)> {
     let mut out = Vec::new();
     for (a, spec) in exp.algorithms.iter().enumerate() {
         for &p in &spec.particles {
             if let Some(q) = Metric::RobotRmse.paper(exp, a, p) {
-                out.push((format!("{} ({p})", spec.name), q));
+                out.push((spec.name.clone(), p, q));
             }
         }
     }
@@ -229,7 +296,34 @@ mod tests {
     fn the_builtin_paper_config_supplies_the_paper_rows() {
         let rows = paper_rows(&builtin_paper().unwrap());
         assert_eq!(rows.len(), 9, "{rows:?}");
-        assert!(rows.iter().any(|(n, _)| n == "MDE-FastSLAM 2.0 (50)"));
+        assert!(
+            rows.iter()
+                .any(|(n, p, _)| n == "MDE-FastSLAM 2.0" && *p == 50)
+        );
+    }
+
+    #[test]
+    fn the_per_fix_band_is_that_of_chi_square_with_3_dof() {
+        // χ²(3): 2.5 % = 0.2158, 97.5 % = 9.3484 (tables); and the CDF of
+        // χ²(3), 1 − Γ(3/2, x/2)/Γ(3/2) = erf(√(x/2)) − √(2x/π) e^(−x/2),
+        // computed here independently of statrs, is 0.025 and 0.975 there
+        let (l, h) = nees_fix_band();
+        assert!((l - 0.2158).abs() < 1e-4, "{l}");
+        assert!((h - 9.3484).abs() < 1e-4, "{h}");
+        let cdf = |x: f64| {
+            statrs::function::erf::erf((x / 2.0).sqrt())
+                - (2.0 * x / std::f64::consts::PI).sqrt() * (-x / 2.0).exp()
+        };
+        assert!((cdf(l) - 0.025).abs() < 1e-9, "{}", cdf(l));
+        assert!((cdf(h) - 0.975).abs() < 1e-9, "{}", cdf(h));
+    }
+
+    #[test]
+    fn the_share_in_band_counts_the_fixes_between_the_quantiles() {
+        assert_eq!(share_in_band(&[]), None);
+        // below, inside, inside, above, inside (the band is [0.2158, 9.3484])
+        assert_eq!(share_in_band(&[0.2, 0.22, 3.0, 9.35, 9.34]), Some(0.6));
+        assert_eq!(share_in_band(&[1e15]), Some(0.0));
     }
 
     #[test]

@@ -9,7 +9,12 @@
 //! Seeds (common random numbers): the data of run `k` depends only on the
 //! base seed `S` and `k`, so every algorithm and particle count in run `k`
 //! filters the same simulated log; the filter's own seed depends on
-//! `(S, k, algorithm name, particles)`.
+//! `(S, k, particles)` and not on the algorithm, so in run `k` every
+//! algorithm with the same particle count draws particle `i`'s proposal at
+//! event `t` and the resampling at `t` from the same streams (metapf keys a
+//! filter's draws by purpose, event and particle, `metapf::rng::stream`;
+//! an optimiser's draws have a purpose of their own). A paired difference
+//! then measures the optimiser stage, not the proposal noise.
 
 use crate::config::Experiment;
 use crate::record::{RunRecord, Series};
@@ -46,24 +51,10 @@ pub fn data_seed(base: u64, k: usize) -> u64 {
     derive_key(base, &[TAG_DATA_SEED, k as u64])
 }
 
-/// The filter seed of run `k` of `algorithm` with `particles` particles.
-pub fn filter_seed(base: u64, k: usize, algorithm: &str, particles: usize) -> u64 {
-    derive_key(
-        base,
-        &[
-            TAG_FILTER_SEED,
-            k as u64,
-            fnv1a(algorithm.as_bytes()),
-            particles as u64,
-        ],
-    )
-}
-
-/// FNV-1a, a stable hash of the algorithm name (independent of config order).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// The filter seed of run `k` with `particles` particles, the same for
+/// every algorithm (common random numbers).
+pub fn filter_seed(base: u64, k: usize, particles: usize) -> u64 {
+    derive_key(base, &[TAG_FILTER_SEED, k as u64, particles as u64])
 }
 
 /// The full, sorted job list.
@@ -91,7 +82,7 @@ pub fn job_list(exp: &Experiment) -> Vec<Job> {
                     particles: p,
                     run: k,
                     data_seed: data_seed(exp.seed, k),
-                    filter_seed: filter_seed(exp.seed, k, &spec.name, p),
+                    filter_seed: filter_seed(exp.seed, k, p),
                     series,
                 });
             }
@@ -272,16 +263,17 @@ mod tests {
     }
 
     #[test]
-    fn data_seed_is_shared_filter_seed_is_not() {
+    fn algorithms_share_the_data_seed_of_a_run_and_the_filter_seed_of_a_cell() {
         let jobs = job_list(&exp());
         for a in &jobs {
             for b in &jobs {
                 assert_eq!(a.run == b.run, a.data_seed == b.data_seed);
-                let same = (a.algorithm, a.particles, a.run) == (b.algorithm, b.particles, b.run);
+                let same = (a.particles, a.run) == (b.particles, b.run);
                 assert_eq!(same, a.filter_seed == b.filter_seed);
             }
         }
         assert_ne!(data_seed(1, 0), data_seed(2, 0));
+        assert_ne!(filter_seed(1, 0, 10), filter_seed(2, 0, 10));
     }
 
     #[test]

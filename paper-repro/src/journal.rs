@@ -162,6 +162,7 @@ mod tests {
             nees_mean: None,
             nees_median: None,
             nees_undefined: 0,
+            nees_in_band: None,
             ess_mean: Some(3.0),
             ess_min: Some(f64::INFINITY),
             resamples: 0,

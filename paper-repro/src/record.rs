@@ -51,6 +51,16 @@ pub struct RunRecord {
     /// covariance has rank 2. (Read from older files as `nees_infinite`.)
     #[serde(alias = "nees_infinite")]
     pub nees_undefined: usize,
+    /// Share of the fixes with a defined NEES that lie inside the two-sided
+    /// 95 % band of χ²(3) (`floors::nees_fix_band`): 0.95 for a consistent
+    /// filter. Absent in records written before it existed, and on recorded
+    /// data.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::float::opt"
+    )]
+    pub nees_in_band: Option<f64>,
     /// Mean effective sample size before resampling.
     #[serde(with = "crate::float::opt")]
     pub ess_mean: Option<f64>,

@@ -3,10 +3,12 @@
 //! particle count, the paired difference to the first algorithm, the
 //! comparison at equal CPU cost, and what the data association did.
 //!
-//! On recorded data every run filters the same log, so run `k` of two rows
-//! share the data but not the filter's randomness (its seed includes the
-//! algorithm's name): the pairing by run index removes nothing from the
-//! spread, and a paired CI here is as wide as an unpaired one would be.
+//! On recorded data every run filters the same log, and run `k` of two rows
+//! with the same particle count share the filter's seed (common random
+//! numbers, `crate::jobs`): their proposals and resampling draw from the
+//! same streams, so the paired difference measures the optimiser stage.
+//! Rows of different particle counts (the equal-CPU comparison) share only
+//! the log.
 
 use crate::config::Experiment;
 use crate::record::RunRecord;
@@ -43,9 +45,9 @@ pub fn sections(exp: &Experiment, cells: &Cells<'_>) -> String {
         "Robot RMSE = RMSE of the estimated path against the reference fixes (GPS) after the rigid 2-D \
          fit of the whole path; mean and median over the runs with the 95 % CI of the mean; max error = \
          the largest aligned error of a run (mean over runs); CPU = CPU seconds of a run on its own \
-         thread (mean). The difference to {base} pairs run k of both rows (the same log; the filter's \
-         randomness differs, so the pairing removes no noise); “better” counts the runs with the lower \
-         RMSE.\n"
+         thread (mean). The difference to {base} pairs run k of both rows (the same log and, at the same \
+         particle count, the same proposal and resampling streams); “better” counts the runs with \
+         the lower RMSE.\n"
     );
     let _ = writeln!(
         s,
@@ -120,7 +122,8 @@ fn equal_cpu(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     let _ = writeln!(
         s,
         "Each row with an optimiser against {base} at the particle count whose mean CPU per run is \
-         nearest (on a log scale) to the row's; the difference pairs run k of both.\n"
+         nearest (on a log scale) to the row's; the difference pairs run k of both (at another \
+         particle count they share the log, not the filter's streams).\n"
     );
     let _ = writeln!(
         s,

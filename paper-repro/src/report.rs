@@ -103,8 +103,10 @@ fn what_was_run(s: &mut String, exp: &Experiment, info: &RunInfo, jobs_total: us
         let _ = writeln!(
             s,
             "- Seeds: base seed {}. Every run filters the same recorded log; each filter's own seed is \
-             derived from (seed, k, algorithm name, particles), so runs differ only in the filter's \
-             randomness (the data seed of a record is unused).",
+             derived from (seed, k, particles) and is the same for every algorithm (common random \
+             numbers: run k of two algorithms draws the proposals and the resampling from the same \
+             streams, the optimiser from its own), so runs differ only in the filter's randomness \
+             (the data seed of a record is unused).",
             exp.seed
         );
     } else {
@@ -112,7 +114,8 @@ fn what_was_run(s: &mut String, exp: &Experiment, info: &RunInfo, jobs_total: us
             s,
             "- Seeds: base seed {}. Run k of every algorithm and particle count filters the same simulated data \
              (data seed derived from (seed, k): common random numbers); each filter's own seed is derived from \
-             (seed, k, algorithm name, particles).",
+             (seed, k, particles), the same for every algorithm: run k of two algorithms draws the \
+             proposals and the resampling from the same streams, the optimiser from its own.",
             exp.seed
         );
     }
@@ -189,7 +192,9 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
         s,
         "Means over the runs. NEES of the pose against the particle-mixture covariance (at the fixes where \
          it is defined: not at a singular covariance such as every filter's at the first fix; the median is \
-         robust to collapsed particle sets); ESS before the resampling check; “distinct” = \
+         robust to collapsed particle sets; “in 95 % band” = the share of those fixes inside the \
+         per-fix 95 % band of χ²(3), 95 % for a consistent filter; a mean NEES of 10³ or more says \
+         only that the set collapsed); ESS before the resampling check; “distinct” = \
          distinct particles after the resampling check of each epoch that re-observed a landmark (M when it \
          did not resample); pose spread = √trace of the weighted xy covariance of the particle poses; \
          generations = optimiser generations per observation epoch; last improving generation = the \
@@ -285,10 +290,19 @@ fn better_count(a: &[&RunRecord], b: &[&RunRecord]) -> usize {
         .count()
 }
 
-/// Per particle count: (algorithm index, summary) for every algorithm that has it.
-fn by_particles(cells: &Cells<'_>, metric: Metric) -> BTreeMap<usize, Vec<(usize, Summary)>> {
+/// Per particle count: (algorithm index, summary) for every particle filter
+/// that has it (EKF-SLAM and the smoother have no particle count; the floors
+/// section speaks of them).
+fn by_particles(
+    exp: &Experiment,
+    cells: &Cells<'_>,
+    metric: Metric,
+) -> BTreeMap<usize, Vec<(usize, Summary)>> {
     let mut out: BTreeMap<usize, Vec<(usize, Summary)>> = BTreeMap::new();
     for (&(a, p), cell) in cells {
+        if exp.algorithms[a].particle_free() {
+            continue;
+        }
         if let Some(s) = tables::summarize(cell, metric) {
             out.entry(p).or_default().push((a, s));
         }
@@ -300,7 +314,7 @@ fn discussion(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     let _ = writeln!(s, "## Discussion (generated from the measured numbers)\n");
     let name = |a: usize| exp.algorithms[a].name.as_str();
     for metric in [Metric::RobotRmse, Metric::LandmarkRmse] {
-        for (p, mut v) in by_particles(cells, metric) {
+        for (p, mut v) in by_particles(exp, cells, metric) {
             if v.len() < 2 {
                 continue;
             }

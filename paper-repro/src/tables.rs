@@ -219,6 +219,8 @@ pub struct Diagnostics {
     pub nees: Option<f64>,
     /// Median pose NEES (median of the runs' medians).
     pub nees_median: Option<f64>,
+    /// Share of fixes inside the per-fix 95 % band (mean over runs).
+    pub nees_in_band: Option<f64>,
     /// Mean ESS before resampling.
     pub ess_mean: Option<f64>,
     /// Smallest ESS seen in any run.
@@ -260,6 +262,7 @@ pub fn diagnostics(cell: &[&RunRecord]) -> Diagnostics {
                 .filter_map(|r| r.nees_median)
                 .collect::<Vec<_>>(),
         ),
+        nees_in_band: avg(&|r| r.nees_in_band),
         ess_mean: avg(&|r| r.ess_mean),
         ess_min: cell.iter().filter_map(|r| r.ess_min).reduce(f64::min),
         unique_mean: avg(&|r| r.unique_mean),
@@ -286,6 +289,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "landmark_rmse_ci95_m",
         "nees_mean",
         "nees_median",
+        "nees_in_band",
         "ess_mean",
         "ess_min",
         "distinct_after_resample_mean",
@@ -306,6 +310,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "± 95 % CI",
         "NEES mean",
         "NEES median",
+        "NEES in 95 % band",
         "ESS mean",
         "ESS min",
         "Distinct after resampling check (mean)",
@@ -324,7 +329,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         if exp.recorded.is_some() {
             // no NEES against a reference in another frame with noise of
             // its own (records written before this rule may hold one)
-            (d.nees, d.nees_median) = (None, None);
+            (d.nees, d.nees_median, d.nees_in_band) = (None, None, None);
         }
         let winners: Vec<String> = d
             .strategies
@@ -341,6 +346,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
             fmt(l.and_then(|s| s.ci95)),
             fmt(d.nees),
             fmt(d.nees_median),
+            fmt(d.nees_in_band),
             fmt(d.ess_mean),
             fmt(d.ess_min),
             fmt(d.unique_mean),

@@ -47,6 +47,7 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         nees_mean: Some(3.0),
         nees_median: Some(2.5),
         nees_undefined: 0,
+        nees_in_band: None,
         ess_mean: Some(p as f64 * 0.8),
         ess_min: Some(1.0),
         resamples: 4,
