@@ -108,6 +108,7 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         }
         let _ = writeln!(s);
     }
+    s.push_str(&claims(exp, cells));
     // 2. the floors
     let floors: Vec<((usize, usize), Summary)> = cells
         .iter()
@@ -241,6 +242,122 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         }
     }
     let _ = writeln!(s);
+    s
+}
+
+/// The paper's claimed effects tested: for every row with an optimiser and
+/// a published robot RMSE, the paper's ratio to its FastSLAM 2.0 row applied
+/// to this experiment's FastSLAM 2.0 mean is the claimed difference; it is
+/// excluded where it lies outside the paired t-CI at the Bonferroni level
+/// for all the rows, and the Wilcoxon signed-rank tests (against no
+/// difference, and against the claimed one, Holm-adjusted) stand beside it
+/// for the long right tail of per-run RMSE.
+fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
+    let mut s = String::new();
+    let Some(base) = exp
+        .algorithms
+        .iter()
+        .position(|a| a.optimizer.is_none() && !a.particle_free() && a.paper_robot_rmse.is_some())
+    else {
+        return s;
+    };
+    struct Claim {
+        a: usize,
+        p: usize,
+        ratio: f64,
+        claimed: f64,
+        d: Vec<f64>,
+    }
+    let mut rows = Vec::new();
+    for (a, spec) in exp.algorithms.iter().enumerate() {
+        if spec.optimizer.is_none() {
+            continue;
+        }
+        for &p in &spec.particles {
+            let (Some(q), Some(q0), Some(cell), Some(cell0)) = (
+                Metric::RobotRmse.paper(exp, a, p),
+                Metric::RobotRmse.paper(exp, base, p),
+                cells.get(&(a, p)),
+                cells.get(&(base, p)),
+            ) else {
+                continue;
+            };
+            let Some(ours0) = tables::summarize(cell0, Metric::RobotRmse) else {
+                continue;
+            };
+            let d = tables::paired_values(cell, cell0, Metric::RobotRmse);
+            if d.len() < 2 {
+                continue;
+            }
+            let ratio = q / q0;
+            rows.push(Claim {
+                a,
+                p,
+                ratio,
+                claimed: ours0.mean * (ratio - 1.0),
+                d,
+            });
+        }
+    }
+    if rows.is_empty() {
+        return s;
+    }
+    let m = rows.len();
+    let base_name = &exp.algorithms[base].name;
+    let vs_claim: Vec<f64> = rows
+        .iter()
+        .map(|c| {
+            let shifted: Vec<f64> = c.d.iter().map(|v| v - c.claimed).collect();
+            crate::stats::signed_rank_p(&shifted).unwrap_or(f64::NAN)
+        })
+        .collect();
+    let vs_claim = crate::stats::holm(&vs_claim);
+    let _ = writeln!(
+        s,
+        "\n### The paper's claimed effects, tested\n\nClaimed difference = this experiment's {base_name} \
+         mean × (the paper's ratio of the row to its {base_name} row − 1): the paper's relative \
+         effect carried over to these data. Measured = mean paired difference (row − {base_name}) with \
+         its 95 % t-CI and its t-CI at the Bonferroni level 1 − 0.05/{m} for the {m} rows; the claim \
+         is excluded where it lies outside the Bonferroni CI. Beside it the two-sided Wilcoxon \
+         signed-rank p-values of the paired differences against 0 and against the claimed \
+         difference (Holm-adjusted over the {m} rows; exact where no |difference| ties).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Row | Paper ratio | Claimed [m] | Measured [m] | 95 % CI [m] | Bonferroni CI [m] | Claim excluded | Signed-rank p vs 0 | vs claim (Holm) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for (c, p_claim) in rows.iter().zip(vs_claim) {
+        let n = c.d.len() as f64;
+        let sm = Summary::of(&c.d).expect("at least two runs");
+        let sd = sm.std.unwrap_or(f64::NAN);
+        let half = |level: f64| {
+            crate::stats::t_quantile(1.0 - (1.0 - level) / 2.0, n - 1.0) * sd / n.sqrt()
+        };
+        let (h95, hb) = (half(0.95), half(1.0 - 0.05 / m as f64));
+        let excluded = c.claimed < sm.mean - hb || c.claimed > sm.mean + hb;
+        let p0 = crate::stats::signed_rank_p(&c.d);
+        let fmt_p = |p: Option<f64>| {
+            p.filter(|v| v.is_finite())
+                .map_or("—".into(), |v| format!("{v:.3}"))
+        };
+        let _ = writeln!(
+            s,
+            "| {} ({}) | {:.3} | {:+.4} | {:+.4} | [{:+.4}, {:+.4}] | [{:+.4}, {:+.4}] | {} | {} | {} |",
+            tables::md_cell(&exp.algorithms[c.a].name),
+            c.p,
+            c.ratio,
+            c.claimed,
+            sm.mean,
+            sm.mean - h95,
+            sm.mean + h95,
+            sm.mean - hb,
+            sm.mean + hb,
+            if excluded { "yes" } else { "no" },
+            fmt_p(p0),
+            fmt_p(Some(p_claim)),
+        );
+    }
     s
 }
 

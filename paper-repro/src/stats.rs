@@ -126,9 +126,139 @@ pub fn t_quantile(p: f64, df: f64) -> f64 {
     t
 }
 
+/// Two-sided p-value of the Wilcoxon signed-rank test of "`d` is symmetric
+/// about 0" (paired differences; zeros dropped). Exact (the null
+/// distribution of the positive-rank sum `V` by counting subsets of the
+/// ranks) when the `|d|` have no ties and at most 60 are non-zero; otherwise
+/// the normal approximation with the tie-corrected variance and a
+/// continuity correction. `None` for no non-zero difference or a NaN.
+///
+/// ```
+/// use paper_repro::stats::signed_rank_p;
+/// // R: wilcox.test(x, y, paired = TRUE) on its help page's data: V = 40, p = 0.03906
+/// let x = [1.83, 0.50, 1.62, 2.48, 1.68, 1.88, 1.55, 3.06, 1.30];
+/// let y = [0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29];
+/// let d: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a - b).collect();
+/// assert!((signed_rank_p(&d).unwrap() - 20.0 / 512.0).abs() < 1e-12);
+/// ```
+pub fn signed_rank_p(d: &[f64]) -> Option<f64> {
+    if d.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mut a: Vec<(f64, bool)> = d
+        .iter()
+        .filter(|v| **v != 0.0)
+        .map(|v| (v.abs(), *v > 0.0))
+        .collect();
+    let n = a.len();
+    if n == 0 {
+        return None;
+    }
+    a.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // mid-ranks (×2 to stay in integers), and the ties' sizes
+    let mut v2 = 0usize; // twice the positive-rank sum
+    let mut ties = Vec::new();
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && a[j + 1].0 == a[i].0 {
+            j += 1;
+        }
+        let twice_rank = i + j + 2; // 2 · mean of ranks i+1 ..= j+1
+        v2 += twice_rank * a[i..=j].iter().filter(|x| x.1).count();
+        ties.push(j - i + 1);
+        i = j + 1;
+    }
+    let nf = n as f64;
+    let mu = nf * (nf + 1.0) / 4.0;
+    if ties.iter().all(|&t| t == 1) && n <= 60 {
+        let v = v2 / 2;
+        let max = n * (n + 1) / 2;
+        // count[s] = subsets of {1..n} with sum s, divided by 2^n as we go
+        let mut count = vec![0.0f64; max + 1];
+        count[0] = 1.0;
+        for k in 1..=n {
+            for s in (k..=max).rev() {
+                count[s] = 0.5 * (count[s] + count[s - k]);
+            }
+            for c in count[..k].iter_mut() {
+                *c *= 0.5;
+            }
+        }
+        let le: f64 = count[..=v].iter().sum();
+        let ge: f64 = count[v..].iter().sum();
+        return Some((2.0 * le.min(ge)).min(1.0));
+    }
+    let tie_term: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum::<f64>() / 48.0;
+    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - tie_term;
+    let v = v2 as f64 / 2.0;
+    let z = ((v - mu).abs() - 0.5).max(0.0) / var.sqrt();
+    Some(statrs::function::erf::erfc(z / std::f64::consts::SQRT_2).min(1.0))
+}
+
+/// Holm's step-down adjustment of `p` (family-wise error over all of them):
+/// the i-th smallest becomes `max_{j ≤ i} min(1, (m − j + 1) · p_(j))`, in
+/// the input order.
+///
+/// ```
+/// use paper_repro::stats::holm;
+/// assert_eq!(holm(&[0.01, 0.04, 0.03]), vec![0.03, 0.06, 0.06]);
+/// ```
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let mut out = vec![0.0; m];
+    let mut running = 0.0f64;
+    for (j, &i) in order.iter().enumerate() {
+        running = running.max(((m - j) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_exact_signed_rank_p_matches_a_count_by_enumeration() {
+        // every sign pattern of ranks 1..=6 with V ≥ the observed one, counted
+        // directly: d = [-1, 2, 3, -4, 5, 6] has V = 16; V ≥ 16 leaves at most
+        // 5 for the negative ranks: {}, 1, 2, 3, 12, 4, 13, 5, 14, 23 = 10 of 64
+        let d = [-1.0, 2.0, 3.0, -4.0, 5.0, 6.0];
+        let ge = (0u32..64)
+            .filter(|m| {
+                (0..6)
+                    .filter(|k| m >> k & 1 == 1)
+                    .map(|k| k + 1)
+                    .sum::<u32>()
+                    >= 16
+            })
+            .count();
+        assert_eq!(ge, 10);
+        assert!((signed_rank_p(&d).unwrap() - 2.0 * 10.0 / 64.0).abs() < 1e-12);
+        // symmetric in the sign, zeros dropped, capped at 1
+        let neg: Vec<f64> = d.iter().map(|v| -v).collect();
+        assert_eq!(signed_rank_p(&neg), signed_rank_p(&d));
+        assert_eq!(
+            signed_rank_p(&[0.0, 1.0, -1.5, 0.0, 2.0, -2.5]),
+            signed_rank_p(&[1.0, -1.5, 2.0, -2.5])
+        );
+        assert_eq!(signed_rank_p(&[1.0, -1.0 - 1e-9]), Some(1.0));
+        assert_eq!(signed_rank_p(&[0.0]), None);
+        assert_eq!(signed_rank_p(&[f64::NAN, 1.0]), None);
+    }
+
+    #[test]
+    fn the_normal_signed_rank_p_has_the_tie_corrected_variance() {
+        // ties: |d| = 1, 1, 2, 3 → mid-ranks 1.5, 1.5, 3, 4; V = 1.5 + 3 + 4 = 8.5;
+        // var = 4·5·9/24 − (2³ − 2)/48 = 7.375; z = (8.5 − 5 − 0.5)/√7.375
+        let p = signed_rank_p(&[1.0, -1.0, 2.0, 3.0]).unwrap();
+        let z: f64 = 3.0 / 7.375f64.sqrt();
+        let want = statrs::function::erf::erfc(z / std::f64::consts::SQRT_2);
+        assert!((p - want).abs() < 1e-12, "{p} vs {want}");
+    }
 
     /// Student's t quantile in closed form for df = 1, 2 and 4.
     fn exact_quantile(p: f64, df: u32) -> f64 {

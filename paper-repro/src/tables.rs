@@ -372,12 +372,17 @@ pub fn paired_difference(
     cell_b: &[&RunRecord],
     metric: Metric,
 ) -> Option<Summary> {
+    Summary::of(&paired_values(cell_a, cell_b, metric))
+}
+
+/// The per-run differences `a − b` of `metric` over the runs both cells
+/// have, in run order.
+pub fn paired_values(cell_a: &[&RunRecord], cell_b: &[&RunRecord], metric: Metric) -> Vec<f64> {
     let by_run: BTreeMap<usize, f64> = cell_b.iter().map(|r| (r.run, metric.of(r))).collect();
-    let d: Vec<f64> = cell_a
+    cell_a
         .iter()
         .filter_map(|r| by_run.get(&r.run).map(|b| metric.of(r) - b))
-        .collect();
-    Summary::of(&d)
+        .collect()
 }
 
 fn to_strings(v: &[&str]) -> Vec<String> {

@@ -66,6 +66,42 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
     }
 }
 
+/// Writes `records` and `series` into a fresh directory and renders them.
+fn render(
+    name: &str,
+    exp: &Experiment,
+    cfg: &str,
+    records: &[RunRecord],
+    series: &[Series],
+) -> PathBuf {
+    let jobs = job_list(exp);
+    let dir = out_dir(name);
+    write_jsonl(&dir.join("runs.jsonl"), records).unwrap();
+    write_jsonl(&dir.join("series.jsonl"), series).unwrap();
+    let info = RunInfo {
+        config_source: exp.source.label(),
+        config_toml: cfg.into(),
+        overrides: Overrides::default(),
+        map: MapData {
+            source: "test".into(),
+            landmarks: vec![[1.0, 1.0], [3.0, 0.0]],
+            waypoints: vec![[2.0, 1.0]],
+            data_sha256: None,
+        },
+        shard: None,
+        jobs_total: jobs.len(),
+        jobs_run: jobs.len(),
+        jobs_resumed: 0,
+        threads: 1,
+        elapsed_s: 1.0,
+        cpu_s: Some(2.0),
+        machine: Machine::current(),
+        metapf_version: "test".into(),
+    };
+    paper_repro::render(&dir, exp, &[info], jobs.len()).unwrap();
+    dir
+}
+
 #[test]
 fn tables_and_report_from_synthetic_records() {
     let exp = Experiment::from_toml(
@@ -104,30 +140,7 @@ fn tables_and_report_from_synthetic_records() {
         })
         .collect();
     assert_eq!(series.len(), 2);
-    let dir = out_dir("synthetic");
-    write_jsonl(&dir.join("runs.jsonl"), &records).unwrap();
-    write_jsonl(&dir.join("series.jsonl"), &series).unwrap();
-    let info = RunInfo {
-        config_source: exp.source.label(),
-        config_toml: CFG.into(),
-        overrides: Overrides::default(),
-        map: MapData {
-            source: "test".into(),
-            landmarks: vec![[1.0, 1.0], [3.0, 0.0]],
-            waypoints: vec![[2.0, 1.0]],
-            data_sha256: None,
-        },
-        shard: None,
-        jobs_total: jobs.len(),
-        jobs_run: jobs.len(),
-        jobs_resumed: 0,
-        threads: 1,
-        elapsed_s: 1.0,
-        cpu_s: Some(2.0),
-        machine: Machine::current(),
-        metapf_version: "test".into(),
-    };
-    paper_repro::render(&dir, &exp, &[info], jobs.len()).unwrap();
+    let dir = render("synthetic", &exp, CFG, &records, &series);
 
     // Table 2: Base at 10 particles: runs 0..3 -> 2.1, 3.1, 4.1: mean 3.1, std 1, CI ± t(0.975,2)/sqrt(3)
     let mut rdr = csv::Reader::from_path(dir.join("table2.csv")).unwrap();
@@ -170,4 +183,70 @@ fn tables_and_report_from_synthetic_records() {
     }
     let metrics = std::fs::read_to_string(dir.join("metrics.md")).unwrap();
     assert!(metrics.contains("best/1×3"), "{metrics}");
+}
+
+const CLAIMS: &str = r#"
+name = "claims"
+runs = 4
+particles = [10, 30]
+sim = { preset = "paper" }
+[[algorithms]]
+name = "Base"
+paper_robot_rmse = [2.0, 1.0]
+[[algorithms]]
+name = "Opt"
+paper_robot_rmse = [1.0, 1.0]
+[algorithms.optimizer]
+preset = "de-fastslam"
+"#;
+
+#[test]
+fn the_papers_claimed_effect_is_tested_against_the_paired_ci() {
+    let exp = Experiment::from_toml(
+        ConfigSource::Builtin("claims".into()),
+        CLAIMS,
+        &Overrides::default(),
+    )
+    .unwrap();
+    // Base = 2 + k; Opt = Base − 0.1 (k + 1): paired differences −0.1 … −0.4,
+    // mean −0.25, sd 0.1291 at both particle counts
+    let records: Vec<RunRecord> = job_list(&exp)
+        .iter()
+        .map(|j| {
+            let base = 2.0 + j.run as f64;
+            let v = if j.algorithm == 0 {
+                base
+            } else {
+                base - 0.1 * (j.run + 1) as f64
+            };
+            record(&exp.algorithms[j.algorithm].name, j.particles, j.run, v)
+        })
+        .collect();
+    let dir = render("claims", &exp, CLAIMS, &records, &[]);
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    let section = &report[report
+        .find("### The paper's claimed effects")
+        .expect("a claims section")..];
+    // 10 particles: the paper halves the error (ratio 0.5): claimed 3.5 × (0.5 − 1)
+    // = −1.75 m against −0.25 m measured. Bonferroni for 2 rows: t(1 − 0.0125, 3)
+    // = 5.8408 → ± 5.8408 · 0.1291 / 2 = ± 0.3770: [−0.627, +0.127], which
+    // excludes −1.75 but not the claim of no change at 30 (ratio 1, claimed 0).
+    // Signed-rank: all four differences negative → p = 2/16 = 0.125 against 0;
+    // against the claim all four positive (10) or negative (30): 0.125 each,
+    // Holm → 0.25 and 0.25.
+    let row = |p: usize| {
+        section
+            .lines()
+            .find(|l| l.starts_with(&format!("| Opt ({p}) |")))
+            .unwrap_or_else(|| panic!("no row at {p}:\n{section}"))
+            .to_string()
+    };
+    assert_eq!(
+        row(10),
+        "| Opt (10) | 0.500 | -1.7500 | -0.2500 | [-0.4554, -0.0446] | [-0.5196, +0.0196] | yes | 0.125 | 0.250 |"
+    );
+    assert_eq!(
+        row(30),
+        "| Opt (30) | 1.000 | +0.0000 | -0.2500 | [-0.4554, -0.0446] | [-0.5196, +0.0196] | no | 0.125 | 0.250 |"
+    );
 }
