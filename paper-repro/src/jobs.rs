@@ -13,8 +13,9 @@
 //! algorithm with the same particle count draws particle `i`'s proposal at
 //! event `t` and the resampling at `t` from the same streams (metapf keys a
 //! filter's draws by purpose, event and particle, `metapf::rng::stream`;
-//! an optimiser's draws have a purpose of their own). A paired difference
-//! then measures the optimiser stage, not the proposal noise.
+//! an optimiser's draws have a purpose of their own). Once an optimiser has
+//! moved a particle the shared draws act on different states, so the
+//! pairing gains less than it seems (CHANGELOG.md has the CI widths).
 
 use crate::config::Experiment;
 use crate::record::{RunRecord, Series};

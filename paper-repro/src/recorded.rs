@@ -6,7 +6,7 @@
 //! On recorded data every run filters the same log, and run `k` of two rows
 //! with the same particle count share the filter's seed (common random
 //! numbers, `crate::jobs`): their proposals and resampling draw from the
-//! same streams, so the paired difference measures the optimiser stage.
+//! same streams until the optimiser first moves a particle.
 //! Rows of different particle counts (the equal-CPU comparison) share only
 //! the log.
 
