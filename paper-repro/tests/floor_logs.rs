@@ -6,14 +6,13 @@
 
 mod common;
 
-use common::tmp;
+use common::{file_options, tmp};
 use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
 use metapf::slam::sim::{SimConfig, simulate};
-use paper_repro::config::ConfigSource;
 use paper_repro::jobs::data_seed;
-use paper_repro::record::{Overrides, RunRecord, read_jsonl};
-use paper_repro::{RunOptions, run as run_experiment};
+use paper_repro::record::{RunRecord, read_jsonl};
+use paper_repro::run as run_experiment;
 use std::path::PathBuf;
 
 const FLOORS: &str = r#"
@@ -40,16 +39,7 @@ fn each_run_filters_the_log_simulate_gives_for_its_data_seed() {
     let cfg = dir.join("floor-logs.toml");
     std::fs::write(&cfg, FLOORS).unwrap();
     let out = dir.join("out");
-    run_experiment(&RunOptions {
-        config: ConfigSource::File(cfg),
-        overrides: Overrides::default(),
-        out: out.clone(),
-        threads: Some(2),
-        shard: None,
-        quiet: true,
-        resume: false,
-    })
-    .unwrap();
+    run_experiment(&file_options(cfg, &out, None)).unwrap();
     let records: Vec<RunRecord> = read_jsonl(&out.join("runs.jsonl")).unwrap();
     assert_eq!(records.len(), 6);
     for r in &records {

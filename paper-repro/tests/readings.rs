@@ -3,9 +3,10 @@
 //! are written, run k of every row filters the same log (common random
 //! numbers), and each reading changes its rows.
 
-use paper_repro::config::ConfigSource;
-use paper_repro::record::{Overrides, RunRecord};
-use paper_repro::{RunOptions, run};
+mod common;
+
+use paper_repro::record::RunRecord;
+use paper_repro::run;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -74,19 +75,7 @@ fn run_cheap(name: &str) -> Vec<RunRecord> {
     let cfg = dir.join("config.toml");
     std::fs::write(&cfg, cheap).unwrap();
     let out = dir.join("out");
-    run(&RunOptions {
-        config: ConfigSource::File(cfg),
-        overrides: Overrides {
-            runs: Some(2),
-            ..Overrides::default()
-        },
-        out: out.clone(),
-        threads: Some(2),
-        shard: None,
-        quiet: true,
-        resume: false,
-    })
-    .unwrap();
+    run(&common::file_options(cfg, &out, Some(2))).unwrap();
     paper_repro::record::read_jsonl::<RunRecord>(&out.join("runs.jsonl")).unwrap()
 }
 

@@ -201,37 +201,23 @@ fn bad_recorded_input_names_its_field() {
     );
     assert!(!out.exists(), "nothing written");
 
-    let o = command(
-        &[
+    // a map for recorded data, a data set for a simulation: each refused by name
+    for (config, flag, value) in [
+        ("victoria-park-quick", "--map", "builtin"),
+        ("quick", "--data", "x"),
+    ] {
+        let args = [
             "--config",
-            "victoria-park-quick",
-            "--map",
-            "builtin",
+            config,
+            flag,
+            value,
             "--out",
             out.to_str().unwrap(),
-        ],
-        &[],
-    )
-    .output()
-    .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("--map"), "{err}");
-
-    let o = command(
-        &[
-            "--config",
-            "quick",
-            "--data",
-            "x",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &[],
-    )
-    .output()
-    .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("--data"), "{err}");
+        ];
+        let o = command(&args, &[]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(flag), "{err}");
+    }
 
     // config files: both [data] and [sim]; an unknown reader; a bad log field
     let quick = common::builtin("victoria-park-quick");

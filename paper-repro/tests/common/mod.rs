@@ -34,6 +34,22 @@ pub fn quick(out: &Path) -> RunOptions {
     }
 }
 
+/// A config file run into `out` on two threads, quietly, with `runs` if given.
+pub fn file_options(config: PathBuf, out: &Path, runs: Option<usize>) -> RunOptions {
+    RunOptions {
+        config: ConfigSource::File(config),
+        overrides: Overrides {
+            runs,
+            ..Overrides::default()
+        },
+        out: out.to_path_buf(),
+        threads: Some(2),
+        shard: None,
+        quiet: true,
+        resume: false,
+    }
+}
+
 /// The text of a built-in config.
 pub fn builtin(name: &str) -> &'static str {
     paper_repro::config::BUILTIN
