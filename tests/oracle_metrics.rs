@@ -54,6 +54,7 @@ fn ekf_output_nees_wraps_the_heading_and_uses_p_vv() {
         path: Vec::new(),
         landmarks: Vec::new(),
         landmark_covariances: Vec::new(),
+        association: Default::default(),
     };
     let truth = [
         Fix {

@@ -48,7 +48,7 @@ pub fn nees_fix_band() -> (f64, f64) {
 /// `None` for no values.
 pub fn share_in_band(nees: &[f64]) -> Option<f64> {
     let (lo, hi) = nees_fix_band();
-    let inside = nees.iter().filter(|&&v| lo <= v && v <= hi).count();
+    let inside = nees.iter().filter(|v| (lo..=hi).contains(*v)).count();
     (!nees.is_empty()).then(|| inside as f64 / nees.len() as f64)
 }
 
@@ -335,7 +335,7 @@ fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
             crate::stats::t_quantile(1.0 - (1.0 - level) / 2.0, n - 1.0) * sd / n.sqrt()
         };
         let (h95, hb) = (half(0.95), half(1.0 - 0.05 / m as f64));
-        let excluded = c.claimed < sm.mean - hb || c.claimed > sm.mean + hb;
+        let excluded = !(sm.mean - hb..=sm.mean + hb).contains(&c.claimed);
         let p0 = crate::stats::signed_rank_p(&c.d);
         let fmt_p = |p: Option<f64>| {
             p.filter(|v| v.is_finite())

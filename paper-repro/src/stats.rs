@@ -230,7 +230,7 @@ mod tests {
         let ge = (0u32..64)
             .filter(|m| {
                 (0..6)
-                    .filter(|k| m >> k & 1 == 1)
+                    .filter(|k| (m >> k) & 1 == 1)
                     .map(|k| k + 1)
                     .sum::<u32>()
                     >= 16

@@ -81,6 +81,9 @@ fn paper_map() -> Option<Map> {
     Some(Map::from_mat(&p).expect("the paper's map reads"))
 }
 
+/// The data seed of log `k` in a seed family.
+type SeedOf = fn(u64) -> u64;
+
 /// Mean, SD and SE of `x`.
 fn describe(x: &[f64]) -> (f64, f64, f64) {
     let n = x.len() as f64;
@@ -105,19 +108,18 @@ fn floors_over_many_logs_of_both_seed_families() {
         .unwrap_or(200);
     let sim = SimConfig::paper();
     let cfg = SlamConfig::default();
-    let families: [(&str, Box<dyn Fn(u64) -> u64 + Sync>); 2] = [
-        ("plain seeds 0, 1, …", Box::new(|k| k)),
-        (
-            "paper-repro data seeds (S = 1)",
-            Box::new(|k| data_seed(1, k as usize)),
-        ),
+    let families: [(&str, SeedOf); 2] = [
+        ("plain seeds 0, 1, …", |k| k),
+        ("paper-repro data seeds (S = 1)", |k| {
+            data_seed(1, k as usize)
+        }),
     ];
     let mut means = Vec::new();
     for (name, seed) in &families {
         let per_log: Vec<(f64, f64)> = std::thread::scope(|s| {
             let workers: Vec<_> = (0..2u64)
                 .map(|w| {
-                    let (map, sim, cfg, seed) = (&map, &sim, &cfg, &seed);
+                    let (map, sim, cfg, seed) = (&map, &sim, &cfg, *seed);
                     s.spawn(move || {
                         (0..n)
                             .filter(|k| k % 2 == w)

@@ -296,7 +296,7 @@ fn the_identity_follows_the_data_not_its_path() {
     );
     let gps = copy.join("gps.dat");
     let mut text = read(&gps);
-    text.push_str("\n");
+    text.push('\n');
     std::fs::write(&gps, text).unwrap();
     assert_ne!(here, identity(&copy), "changed data, another experiment");
 }
