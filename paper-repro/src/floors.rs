@@ -330,11 +330,9 @@ fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
     for (c, p_claim) in rows.iter().zip(vs_claim) {
         let n = c.d.len() as f64;
         let sm = Summary::of(&c.d).expect("at least two runs");
-        let sd = sm.std.unwrap_or(f64::NAN);
-        let half = |level: f64| {
-            crate::stats::t_quantile(1.0 - (1.0 - level) / 2.0, n - 1.0) * sd / n.sqrt()
-        };
-        let (h95, hb) = (half(0.95), half(1.0 - 0.05 / m as f64));
+        let (h95, sd) = (sm.ci95.unwrap_or(f64::NAN), sm.std.unwrap_or(f64::NAN));
+        // the Bonferroni half-width: t(1 − 0.025/m, n − 1) · s / √n
+        let hb = crate::stats::t_quantile(1.0 - 0.025 / m as f64, n - 1.0) * sd / n.sqrt();
         let excluded = !(sm.mean - hb..=sm.mean + hb).contains(&c.claimed);
         let p0 = crate::stats::signed_rank_p(&c.d);
         let fmt_p = |p: Option<f64>| {

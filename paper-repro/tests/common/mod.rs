@@ -20,24 +20,18 @@ pub fn tmp(group: &str, name: &str) -> PathBuf {
 
 /// `configs/quick.toml` with `--runs 1` into `out`.
 pub fn quick(out: &Path) -> RunOptions {
-    RunOptions {
-        config: ConfigSource::parse("quick"),
-        overrides: Overrides {
-            runs: Some(1),
-            ..Overrides::default()
-        },
-        out: out.to_path_buf(),
-        threads: Some(2),
-        shard: None,
-        quiet: true,
-        resume: false,
-    }
+    options(ConfigSource::parse("quick"), out, Some(1))
 }
 
 /// A config file run into `out` on two threads, quietly, with `runs` if given.
 pub fn file_options(config: PathBuf, out: &Path, runs: Option<usize>) -> RunOptions {
+    options(ConfigSource::File(config), out, runs)
+}
+
+/// `config` run into `out` on two threads, quietly, with `runs` if given.
+fn options(config: ConfigSource, out: &Path, runs: Option<usize>) -> RunOptions {
     RunOptions {
-        config: ConfigSource::File(config),
+        config,
         overrides: Overrides {
             runs,
             ..Overrides::default()
