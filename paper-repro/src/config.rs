@@ -186,7 +186,10 @@ pub struct AlgorithmSpec {
 impl AlgorithmSpec {
     /// Whether the filter has no particles (its particle count is a dummy).
     pub fn particle_free(&self) -> bool {
-        matches!(self.filter.as_str(), "ekf-slam" | "smoother")
+        matches!(
+            self.filter.as_str(),
+            "ekf-slam" | "smoother" | "causal-smoother"
+        )
     }
 
     /// The particle count as shown in a table (`""`, rendered "—", for a

@@ -3,10 +3,10 @@
 //! wins (paired CI) and where the paper's numbers lie against each floor, in
 //! standard errors of the floor's mean.
 //!
-//! A cell is a floor when its filter is `ekf-slam` or `smoother` (no
-//! particles), or plain FastSLAM 2.0 (no optimiser) with at least
-//! [`FLOOR_PARTICLES`] particles (the filtering floor: the Bayes filter's
-//! posterior mean, approached by very many particles).
+//! A cell is a floor when its filter has no particles (`causal-smoother`,
+//! `smoother`, `ekf-slam`) or is plain FastSLAM 2.0 (no optimiser) with at
+//! least [`FLOOR_PARTICLES`] particles; [`floor_kind`] names what each one
+//! is.
 
 use crate::config::{AlgorithmSpec, Experiment};
 use crate::stats::Summary;
@@ -20,6 +20,28 @@ pub const FLOOR_PARTICLES: usize = 1000;
 pub fn is_floor(spec: &AlgorithmSpec, particles: usize) -> bool {
     spec.particle_free()
         || (spec.filter == "fastslam2" && spec.optimizer.is_none() && particles >= FLOOR_PARTICLES)
+}
+
+/// A floor counts as a converged filter when at least this share of its
+/// fixes has its pose NEES inside [`nees_fix_band`] (95 % for a consistent
+/// filter).
+pub const CONVERGED_IN_BAND: f64 = 0.90;
+
+/// What floor cell `spec` is: the causal smoother is the filtering floor
+/// (at every time the best estimate from the data so far); the smoother
+/// the hindsight floor (it also uses the future: a bound for offline
+/// estimates and for the final map); EKF-SLAM a consistent reference
+/// filter (not the optimal one); FastSLAM 2.0 with many particles a
+/// converged filter only where `in_band` (its share of fixes in the NEES
+/// band) reaches [`CONVERGED_IN_BAND`].
+pub fn floor_kind(spec: &AlgorithmSpec, in_band: Option<f64>) -> &'static str {
+    match spec.filter.as_str() {
+        "causal-smoother" => "filtering floor",
+        "smoother" => "hindsight floor",
+        "ekf-slam" => "reference filter",
+        _ if in_band.is_some_and(|v| v >= CONVERGED_IN_BAND) => "converged filter",
+        _ => "not converged (NEES)",
+    }
 }
 
 /// The two-sided 95 % band of the mean of `runs` independent χ²(3) values
@@ -134,14 +156,18 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
          95 % band of a consistent filter's run-averaged NEES (χ² with 3 dof; see `floors::nees_band`), \
          the median NEES, and the share of fixes whose NEES lies in the per-fix 95 % band of χ²(3) \
          (95 % for a consistent filter; `floors::nees_fix_band`). A particle filter with many \
-         particles is the filtering floor only where that share is near 95 %. The smoother has \
-         no pose covariance: no NEES.\n"
+         particles counts as converged only where that share reaches {:.0} % (`floors::floor_kind`). \
+         The filtering floor is the causal smoother: the batch smoother re-solved on each prefix of \
+         the data (every `causal_every` scans), so at every time it is the best estimate from the \
+         data so far; the hindsight smoother also uses the future. Neither has a pose covariance: no \
+         NEES.\n",
+        100.0 * CONVERGED_IN_BAND
     );
     let _ = writeln!(
         s,
-        "| Floor | Runs | Mean [m] | SE [m] | 95 % CI [m] | sqrt(mean MSE) [m] | its 95 % CI [m] | NEES mean | NEES 95 % band | NEES median | Fixes in 95 % band |"
+        "| Floor | Kind | Runs | Mean [m] | SE [m] | 95 % CI [m] | sqrt(mean MSE) [m] | its 95 % CI [m] | NEES mean | NEES 95 % band | NEES median | Fixes in 95 % band |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for ((a, p), sm) in &floors {
         let cell = &cells[&(*a, *p)];
         let ci = sm
@@ -163,8 +189,9 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.4} | {} | {ci} | {rms:.4} | {rci} | {nees} | {band} | {median} | {in_band} |",
+            "| {} | {} | {} | {:.4} | {} | {ci} | {rms:.4} | {rci} | {nees} | {band} | {median} | {in_band} |",
             tables::md_cell(&label(*a, *p)),
+            floor_kind(&exp.algorithms[*a], d.nees_in_band),
             sm.n,
             sm.mean,
             se(sm).map_or("—".into(), |v| format!("{v:.4}")),
@@ -406,6 +433,31 @@ fn builtin_paper() -> Option<Experiment> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_floor_is_named_for_what_it_is() {
+        let floors = builtin_floors();
+        let kind = |name: &str, in_band| {
+            let a = floors.algorithm_index(name).expect(name);
+            floor_kind(&floors.algorithms[a], in_band)
+        };
+        assert_eq!(kind("Causal smoother", None), "filtering floor");
+        assert_eq!(kind("Smoother", None), "hindsight floor");
+        assert_eq!(kind("EKF-SLAM", Some(0.94)), "reference filter");
+        // FastSLAM 2.0 with many particles: converged only with its NEES in band
+        assert_eq!(kind("FastSLAM 2.0", Some(0.95)), "converged filter");
+        assert_eq!(
+            kind("FastSLAM 2.0", Some(CONVERGED_IN_BAND)),
+            "converged filter"
+        );
+        assert_eq!(kind("FastSLAM 2.0", Some(0.89)), "not converged (NEES)");
+        assert_eq!(kind("FastSLAM 2.0", None), "not converged (NEES)");
+    }
+
+    fn builtin_floors() -> Experiment {
+        use crate::{config::ConfigSource, record::Overrides};
+        Experiment::load(&ConfigSource::parse("floors"), &Overrides::default()).unwrap()
+    }
 
     #[test]
     fn the_builtin_paper_config_supplies_the_paper_rows() {

@@ -31,6 +31,11 @@ filter = "ekf-slam"
 [[algorithms]]
 name = "Smoother"
 filter = "smoother"
+[[algorithms]]
+name = "Causal smoother"
+filter = "causal-smoother"
+runs = 1
+slam = { causal_every = 40 }
 "#;
 
 #[test]
@@ -40,8 +45,19 @@ fn each_run_filters_the_log_simulate_gives_for_its_data_seed() {
     std::fs::write(&cfg, FLOORS).unwrap();
     let out = dir.join("out");
     run_experiment(&file_options(cfg, &out, None)).unwrap();
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for (floor, kind) in [
+        ("Causal smoother", "filtering floor"),
+        ("Smoother", "hindsight floor"),
+        ("EKF-SLAM", "reference filter"),
+    ] {
+        assert!(
+            report.contains(&format!("| {floor} | {kind} |")),
+            "{floor} named {kind}:\n{report}"
+        );
+    }
     let records: Vec<RunRecord> = read_jsonl(&out.join("runs.jsonl")).unwrap();
-    assert_eq!(records.len(), 6);
+    assert_eq!(records.len(), 7);
     for r in &records {
         assert_eq!(
             r.data_seed,
@@ -51,11 +67,18 @@ fn each_run_filters_the_log_simulate_gives_for_its_data_seed() {
             r.run
         );
         let log = simulate(&Map::builtin(), &SimConfig::paper(), r.data_seed).unwrap();
-        let alg = match r.algorithm.as_str() {
-            "EKF-SLAM" => Algorithm::EkfSlam,
-            _ => Algorithm::Smoother,
+        let (alg, cfg) = match r.algorithm.as_str() {
+            "EKF-SLAM" => (Algorithm::EkfSlam, SlamConfig::default()),
+            "Smoother" => (Algorithm::Smoother, SlamConfig::default()),
+            _ => (
+                Algorithm::CausalSmoother,
+                SlamConfig {
+                    causal_every: 40,
+                    ..SlamConfig::default()
+                },
+            ),
         };
-        let again = run(&alg, &log, &SlamConfig::default()).unwrap();
+        let again = run(&alg, &log, &cfg).unwrap();
         // the same log and estimator: the same error to the bit
         assert_eq!(
             again.robot_rmse.to_bits(),
@@ -175,4 +198,71 @@ fn floors_over_many_logs_of_both_seed_families() {
         z(means[0].0, means[1].0),
         z(means[0].1, means[1].1)
     );
+}
+
+/// The causal floor (the filtering floor) over the plain seeds 0–29 on the
+/// paper's map, `CAUSAL_LOOPS` loops (default 1), beside the hindsight
+/// smoother on the same logs: mean, sqrt(mean MSE), percentiles and CPU per
+/// log, and the paired difference causal − hindsight (paper-repro's own data
+/// seeds are in `--config floors`). Prints; asserts only that every log was
+/// solved. `cargo test --release -p paper-repro --test floor_logs causal --
+/// --ignored --nocapture`.
+#[test]
+#[ignore]
+fn causal_floor_over_the_plain_seeds() {
+    let Some(map) = paper_map() else { return };
+    let loops: usize = std::env::var("CAUSAL_LOOPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let sim = SimConfig {
+        loops,
+        ..SimConfig::paper()
+    };
+    let cfg = SlamConfig::default();
+    let per_log: Vec<(f64, f64, f64)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..2u64)
+            .map(|w| {
+                let (map, sim, cfg) = (&map, &sim, &cfg);
+                s.spawn(move || {
+                    (0..30u64)
+                        .filter(|k| k % 2 == w)
+                        .map(|k| {
+                            let log = simulate(map, sim, k).unwrap();
+                            let c = run(&Algorithm::CausalSmoother, &log, cfg).unwrap();
+                            let sm = run(&Algorithm::Smoother, &log, cfg).unwrap();
+                            (k, (c.robot_rmse, sm.robot_rmse, c.wall_time_s))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut all: Vec<_> = workers
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect();
+        all.sort_by_key(|x| x.0);
+        all.into_iter().map(|x| x.1).collect()
+    });
+    assert_eq!(per_log.len(), 30);
+    for (name, i) in [("causal smoother", 0), ("hindsight smoother", 1)] {
+        let x: Vec<f64> = per_log.iter().map(|v| [v.0, v.1][i]).collect();
+        let (m, sd, se) = describe(&x);
+        let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+        let mut sorted = x.clone();
+        sorted.sort_by(f64::total_cmp);
+        let q = |p: f64| sorted[((p * (sorted.len() - 1) as f64).round()) as usize];
+        println!(
+            "{loops} loop(s), seeds 0–29, {name}: mean {m:.4} m (sd {sd:.4}, se {se:.4}), sqrt(mean \
+             MSE) {rms:.4}, 10/50/90 % {:.4} / {:.4} / {:.4}, max {:.4}",
+            q(0.1),
+            q(0.5),
+            q(0.9),
+            sorted[29]
+        );
+    }
+    let d: Vec<f64> = per_log.iter().map(|v| v.0 - v.1).collect();
+    let (m, _, se) = describe(&d);
+    let cpu = per_log.iter().map(|v| v.2).sum::<f64>() / 30.0;
+    println!("causal − hindsight: {m:+.4} m (paired se {se:.4}); causal {cpu:.2} s per log");
 }

@@ -29,11 +29,22 @@ pub enum Algorithm {
     /// filter, it uses all the data for every pose (the hindsight floor).
     #[serde(rename = "smoother")]
     Smoother,
+    /// The smoother re-solved on each prefix of the data
+    /// ([`crate::slam::smoother::causal`]): at every time the best estimate
+    /// from the data so far (the filtering floor).
+    #[serde(rename = "causal-smoother")]
+    CausalSmoother,
 }
 
 impl Algorithm {
     /// All names, for error messages.
-    pub const NAMES: [&'static str; 4] = ["fastslam1", "fastslam2", "ekf-slam", "smoother"];
+    pub const NAMES: [&'static str; 5] = [
+        "fastslam1",
+        "fastslam2",
+        "ekf-slam",
+        "smoother",
+        "causal-smoother",
+    ];
 
     /// Parses a name.
     ///
@@ -49,6 +60,7 @@ impl Algorithm {
             "fastslam2" => Ok(Self::FastSlam2),
             "ekf-slam" => Ok(Self::EkfSlam),
             "smoother" => Ok(Self::Smoother),
+            "causal-smoother" => Ok(Self::CausalSmoother),
             _ => Err(Error::config(
                 "algorithm",
                 format!(
@@ -66,6 +78,7 @@ impl Algorithm {
             Self::FastSlam2 => "fastslam2",
             Self::EkfSlam => "ekf-slam",
             Self::Smoother => "smoother",
+            Self::CausalSmoother => "causal-smoother",
         }
     }
 }
@@ -108,6 +121,10 @@ pub struct SlamConfig {
     /// Reading: the scored estimate, the weighted particle mean (default)
     /// or the plain mean of eq. 22.
     pub estimate: ScoredEstimate,
+    /// The causal smoother re-solves its prefix after every `causal_every`-th
+    /// scan (≥ 1; [`crate::slam::smoother::causal::CausalOptions::every`]).
+    /// Ignored by the other algorithms.
+    pub causal_every: usize,
 }
 
 impl Default for SlamConfig {
@@ -125,6 +142,7 @@ impl Default for SlamConfig {
             fitness_covariance: FitnessCovariance::default(),
             resample: ResampleRule::default(),
             estimate: ScoredEstimate::default(),
+            causal_every: crate::slam::smoother::causal::CausalOptions::default().every,
         }
     }
 }
@@ -144,6 +162,9 @@ impl SlamConfig {
             self.box_sigmas,
             self.optimizer.as_deref(),
         )?;
+        if self.causal_every == 0 {
+            return Err(Error::config("causal_every", "must be at least 1 scan"));
+        }
         self.association.validate()
     }
 

@@ -110,7 +110,11 @@ pub struct RunResult {
 /// `resampler`, `store` are ignored); its particle diagnostics are empty and its NEES uses the
 /// EKF's pose covariance. [`Algorithm::Smoother`] runs
 /// [`crate::slam::smoother::smooth`] with the same restrictions; it computes
-/// no pose covariance, so its NEES is NaN (undefined).
+/// no pose covariance, so its NEES is NaN (undefined);
+/// [`Algorithm::CausalSmoother`] runs [`crate::slam::smoother::causal::causal`]
+/// every [`SlamConfig::causal_every`] scans, likewise, with the final map of
+/// the last prefix (the hindsight smoother's map, up to the scans after the
+/// last re-solve).
 pub fn run(alg: &Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     cfg.validate()?;
     log.validate()?;
@@ -118,6 +122,7 @@ pub fn run(alg: &Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult
         Algorithm::FastSlam1 | Algorithm::FastSlam2 => {}
         Algorithm::EkfSlam => return run_ekf_slam(log, cfg),
         Algorithm::Smoother => return run_smoother(log, cfg),
+        Algorithm::CausalSmoother => return run_causal_smoother(log, cfg),
     }
     match cfg.store {
         StoreKind::Tree => run_fastslam::<TreeStore>(*alg, log, cfg),
@@ -201,6 +206,28 @@ fn run_smoother(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     let covs = vec![Matrix3::from_element(f64::NAN); log.truth.len()];
     Ok(finish(
         Algorithm::Smoother,
+        log,
+        out.path,
+        &covs,
+        &out.landmarks,
+        true,
+        Diagnostics::default(),
+        start,
+    ))
+}
+
+fn run_causal_smoother(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
+    use crate::slam::smoother::causal::{CausalOptions, causal};
+    check_gaussian(Algorithm::CausalSmoother, cfg)?;
+    let start = Instant::now();
+    let opts = CausalOptions {
+        every: cfg.causal_every,
+        ..CausalOptions::default()
+    };
+    let out = causal(log, &opts)?;
+    let covs = vec![Matrix3::from_element(f64::NAN); log.truth.len()];
+    Ok(finish(
+        Algorithm::CausalSmoother,
         log,
         out.path,
         &covs,

@@ -59,6 +59,15 @@ impl Graph {
     /// rank deficient (see [`Segment::new`]); errors name the event.
     pub fn new(log: &SlamLog) -> Result<Graph> {
         log.validate()?;
+        Self::prefix(log, log.events.len())
+    }
+
+    /// The graph of the first `end` events of `log` (the data up to event
+    /// `end − 1`), for the causal floor ([`super::causal`]). Does not
+    /// validate `log` (call [`Graph::new`] once for that); errors as
+    /// [`Graph::new`].
+    pub fn prefix(log: &SlamLog, end: usize) -> Result<Graph> {
+        let events = &log.events[..end.min(log.events.len())];
         let whiten_r = log
             .r
             .cholesky()
@@ -71,8 +80,7 @@ impl Graph {
             ids: Vec::new(),
             node_event: vec![usize::MAX],
             tail: Vec::new(),
-            is_control: log
-                .events
+            is_control: events
                 .iter()
                 .map(|e| matches!(e, Event::Control { .. }))
                 .collect(),
@@ -82,7 +90,7 @@ impl Graph {
         let mut slot_of = std::collections::HashMap::new();
         let mut pending: Vec<(Control, f64)> = Vec::new();
         let mut first_control = 0;
-        for (k, e) in log.events.iter().enumerate() {
+        for (k, e) in events.iter().enumerate() {
             match e {
                 Event::Control { dt, u } => {
                     if pending.is_empty() {
@@ -145,15 +153,31 @@ impl Graph {
     }
 
     /// The start the smoother uses by default: poses dead reckoned from the
-    /// measured controls, each landmark placed by its first sighting.
+    /// measured controls, each landmark placed by its first sighting
+    /// ([`Graph::extend`] of the initial pose alone).
     pub fn dead_reckoning(&self) -> Estimate {
-        let mut poses = vec![self.initial_pose];
-        for s in &self.segments {
-            let last = *poses.last().expect("node 0");
+        self.extend(&Estimate {
+            poses: vec![self.initial_pose],
+            landmarks: Vec::new(),
+        })
+    }
+
+    /// A start for this graph from the optimum `prev` of a prefix of it
+    /// (its first poses and landmark slots): `prev`'s unknowns kept, the
+    /// later poses dead reckoned from its last pose, each later landmark
+    /// placed by its first sighting. `prev` must have at least one pose and
+    /// no more poses or landmarks than the graph.
+    pub fn extend(&self, prev: &Estimate) -> Estimate {
+        let mut poses = prev.poses.clone();
+        for s in &self.segments[poses.len() - 1..] {
+            let last = *poses.last().expect("at least one pose");
             poses.push(compose(&last, s.delta()));
         }
-        let mut landmarks = vec![None; self.ids.len()];
-        for s in &self.sightings {
+        let known = prev.landmarks.len();
+        let mut landmarks: Vec<Option<Vector2<f64>>> =
+            prev.landmarks.iter().copied().map(Some).collect();
+        landmarks.resize(self.ids.len(), None);
+        for s in self.sightings.iter().filter(|s| s.slot >= known) {
             landmarks[s.slot].get_or_insert_with(|| inverse_observe(&poses[s.node], &s.z));
         }
         Estimate {

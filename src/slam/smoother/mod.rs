@@ -29,6 +29,7 @@
 //! # Ok::<(), metapf::Error>(())
 //! ```
 
+pub mod causal;
 pub mod graph;
 pub mod odometry;
 pub mod solve;

@@ -22,6 +22,11 @@ pub struct SolverOptions {
     /// Converged when an accepted step moves no unknown by more than this
     /// (metres for positions, radians for headings).
     pub step_tolerance: f64,
+    /// The Levenberg–Marquardt damping `μ` of the first step (a start near
+    /// the optimum, such as a warm start, converges sooner with a small
+    /// one: the long-wavelength modes of a path have curvatures ~1/n² of
+    /// a single pose's, and `μ` damps them first).
+    pub initial_damping: f64,
 }
 
 impl Default for SolverOptions {
@@ -29,6 +34,7 @@ impl Default for SolverOptions {
         SolverOptions {
             max_iterations: 200,
             step_tolerance: 1e-9,
+            initial_damping: 1e-4,
         }
     }
 }
@@ -200,7 +206,7 @@ pub fn solve(g: &Graph, init: Estimate, opts: &SolverOptions) -> Result<Solution
         .map_err(|e| degenerate(format!("smoother: sparse pattern ({e:?})")))?;
     let llt_symbolic = SymbolicLlt::try_new(symbolic.as_ref(), Side::Upper)
         .map_err(|e| degenerate(format!("smoother: symbolic Cholesky ({e:?})")))?;
-    let mut mu = 1e-4;
+    let mut mu = opts.initial_damping;
     let mut ne = first;
     let mut iterations = 0;
     loop {
