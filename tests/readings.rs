@@ -7,7 +7,7 @@ mod slam_common;
 use metapf::slam::fastslam::FastSlam;
 use metapf::slam::run::{
     Algorithm, FitnessCovariance, OptimizerOrder, ResampleRule, RunResult, ScoredEstimate,
-    SlamConfig, run,
+    SearchBox, SlamConfig, run,
 };
 use metapf::slam::sim::SimConfig;
 use metapf::slam::store::{LandmarkStore, TreeStore};
@@ -39,6 +39,7 @@ fn explicit_defaults_are_todays_filter_bit_for_bit() {
         fitness_covariance: FitnessCovariance::R,
         resample: ResampleRule::Ess,
         estimate: ScoredEstimate::Weighted,
+        search_box: SearchBox::Proposal,
         ..c
     };
     assert_eq!(go(&cfg(10, 1)), go(&explicit(cfg(10, 1))));
@@ -46,13 +47,14 @@ fn explicit_defaults_are_todays_filter_bit_for_bit() {
     // the names in a config file
     let c: SlamConfig = toml::from_str(
         "optimizer_order = \"after-map-update\"\nfitness_covariance = \"sf-prior\"\n\
-         resample = \"always\"\nestimate = \"plain\"",
+         resample = \"always\"\nestimate = \"plain\"\nsearch_box = \"cloud\"",
     )
     .unwrap();
     assert_eq!(c.optimizer_order, OptimizerOrder::AfterMapUpdate);
     assert_eq!(c.fitness_covariance, FitnessCovariance::SfPrior);
     assert_eq!(c.resample, ResampleRule::Always);
     assert_eq!(c.estimate, ScoredEstimate::Plain);
+    assert_eq!(c.search_box, SearchBox::Cloud);
 }
 
 #[test]
@@ -72,6 +74,10 @@ fn optimiser_switches_act_only_through_the_optimiser() {
         },
         SlamConfig {
             fitness_covariance: FitnessCovariance::SfPrior,
+            ..cfg(10, 2)
+        },
+        SlamConfig {
+            search_box: SearchBox::Cloud,
             ..cfg(10, 2)
         },
     ] {

@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
-pub const BUILTIN: [(&str, &str); 11] = [
+pub const BUILTIN: [(&str, &str); 12] = [
     ("paper", include_str!("../configs/paper.toml")),
     (
         "paper-literal",
@@ -29,6 +29,7 @@ pub const BUILTIN: [(&str, &str); 11] = [
         "readings-two-loops",
         include_str!("../configs/readings-two-loops.toml"),
     ),
+    ("literal", include_str!("../configs/literal.toml")),
     ("quick", include_str!("../configs/quick.toml")),
     ("floors", include_str!("../configs/floors.toml")),
     (
@@ -64,7 +65,7 @@ pub enum ConfigSource {
 }
 
 impl ConfigSource {
-    /// `paper`, `paper-literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors`,
+    /// `paper`, `paper-literal`, `literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors`,
     /// `floors-two-loops`, `victoria-park`, `victoria-park-literal` and `victoria-park-quick` name the built-in configs;
     /// anything
     /// else is a path.

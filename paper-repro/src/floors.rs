@@ -279,14 +279,44 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
 /// for all the rows, and the Wilcoxon signed-rank tests (against no
 /// difference, and against the claimed one, Holm-adjusted) stand beside it
 /// for the long right tail of per-run RMSE.
+/// The reading a row name carries: `"DE-FastSLAM | box 1 sigma"` is
+/// `("DE-FastSLAM", Some("box 1 sigma"))`.
+fn reading_of(name: &str) -> (&str, Option<&str>) {
+    match name.split_once(" | ") {
+        Some((base, reading)) => (base, Some(reading)),
+        None => (name, None),
+    }
+}
+
 fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
     let mut s = String::new();
+    // The paper's values: this config's, or (a readings config on the
+    // paper's scenario) those of the built-in paper.toml, by the row's
+    // algorithm without its reading.
+    let paper = builtin_paper().filter(|_| exp.sim_preset == "paper" && exp.recorded.is_none());
+    let paper_value = |a: usize, p: usize| {
+        Metric::RobotRmse.paper(exp, a, p).or_else(|| {
+            let paper = paper.as_ref()?;
+            let (base, _) = reading_of(&exp.algorithms[a].name);
+            Metric::RobotRmse.paper(paper, paper.algorithm_index(base)?, p)
+        })
+    };
+    let plain = |a: &AlgorithmSpec| a.optimizer.is_none() && !a.particle_free();
     let Some(base) = exp
         .algorithms
         .iter()
-        .position(|a| a.optimizer.is_none() && !a.particle_free() && a.paper_robot_rmse.is_some())
+        .position(|a| plain(a) && reading_of(&a.name).1.is_none())
     else {
         return s;
+    };
+    let base_name = exp.algorithms[base].name.clone();
+    // a row's own FastSLAM 2.0: the plain row of the same reading, if any
+    let base_of = |a: usize| {
+        let reading = reading_of(&exp.algorithms[a].name).1;
+        exp.algorithms
+            .iter()
+            .position(|b| plain(b) && reading.is_some() && reading_of(&b.name).1 == reading)
+            .unwrap_or(base)
     };
     struct Claim {
         a: usize,
@@ -300,12 +330,13 @@ fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
         if spec.optimizer.is_none() {
             continue;
         }
+        let b = base_of(a);
         for &p in &spec.particles {
             let (Some(q), Some(q0), Some(cell), Some(cell0)) = (
-                Metric::RobotRmse.paper(exp, a, p),
-                Metric::RobotRmse.paper(exp, base, p),
+                paper_value(a, p),
+                paper_value(base, p),
                 cells.get(&(a, p)),
-                cells.get(&(base, p)),
+                cells.get(&(b, p)),
             ) else {
                 continue;
             };
@@ -330,7 +361,6 @@ fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
         return s;
     }
     let m = rows.len();
-    let base_name = &exp.algorithms[base].name;
     let vs_claim: Vec<f64> = rows
         .iter()
         .map(|c| {

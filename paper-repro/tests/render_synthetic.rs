@@ -250,3 +250,82 @@ fn the_papers_claimed_effect_is_tested_against_the_paired_ci() {
         "| Opt (30) | 1.000 | +0.0000 | -0.2500 | [-0.4554, -0.0446] | [-0.5196, +0.0196] | no | 0.125 | 0.250 |"
     );
 }
+
+const READING_CLAIMS: &str = r#"
+name = "reading-claims"
+runs = 4
+particles = [10]
+sim = { preset = "paper" }
+[[algorithms]]
+name = "FastSLAM 2.0"
+[[algorithms]]
+name = "FastSLAM 2.0 | resample always"
+slam = { resample = "always" }
+[[algorithms]]
+name = "DE-FastSLAM | resample always"
+slam = { resample = "always" }
+[algorithms.optimizer]
+preset = "de-fastslam"
+[[algorithms]]
+name = "DE-FastSLAM | box 1 sigma"
+slam = { box_sigmas = 1.0 }
+[algorithms.optimizer]
+preset = "de-fastslam"
+"#;
+
+/// A readings config has no paper values of its own: each row takes the
+/// paper's value of its algorithm (paper.toml's DE-FastSLAM at 10 particles,
+/// 1.4988 against FastSLAM 2.0's 2.2751), and is paired with the FastSLAM
+/// 2.0 row of its own reading where there is one.
+#[test]
+fn a_readings_row_is_tested_against_the_papers_claim_for_its_algorithm() {
+    let exp = Experiment::from_toml(
+        ConfigSource::Builtin("reading-claims".into()),
+        READING_CLAIMS,
+        &Overrides::default(),
+    )
+    .unwrap();
+    // FS2 = 2 + k; FS2 | resample always = 3 + k; DE | resample always = that
+    // − 0.1 (k + 1); DE | box = FS2 − 0.2 (k + 1)
+    let records: Vec<RunRecord> = job_list(&exp)
+        .iter()
+        .map(|j| {
+            let k = j.run as f64;
+            let v = match j.algorithm {
+                0 => 2.0 + k,
+                1 => 3.0 + k,
+                2 => 3.0 + k - 0.1 * (k + 1.0),
+                _ => 2.0 + k - 0.2 * (k + 1.0),
+            };
+            record(&exp.algorithms[j.algorithm].name, j.particles, j.run, v)
+        })
+        .collect();
+    let dir = render("reading-claims", &exp, READING_CLAIMS, &records, &[]);
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    let section = &report[report
+        .find("### The paper's claimed effects")
+        .expect("a claims section")..];
+    let cells = |row: &str| -> Vec<String> {
+        section
+            .lines()
+            .find(|l| l.starts_with(&format!("| {row} (10) |")))
+            .unwrap_or_else(|| panic!("no row {row}:\n{section}"))
+            .replace("\\|", "/")
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    let ratio = 1.4988 / 2.2751;
+    // its own FS2 row (mean 4.5) for the resampling reading, the plain one
+    // (mean 3.5) for the box
+    for (row, fs2_mean, measured) in [
+        ("DE-FastSLAM \\| resample always", 4.5, -0.25),
+        ("DE-FastSLAM \\| box 1 sigma", 3.5, -0.5),
+    ] {
+        let c = cells(row);
+        assert_eq!(c[2], format!("{ratio:.3}"), "{row}");
+        assert_eq!(c[3], format!("{:+.4}", fs2_mean * (ratio - 1.0)), "{row}");
+        assert_eq!(c[4], format!("{measured:+.4}"), "{row}");
+        assert_eq!(c[7], "yes", "{row}: the claim lies far outside");
+    }
+}

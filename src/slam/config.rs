@@ -4,7 +4,7 @@
 //! read them; neither depends on the other for its configuration.
 
 use super::association::Association;
-use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
+use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox};
 use super::store::StoreKind;
 use crate::error::{Error, Result};
 use crate::filter::FilterSettings;
@@ -121,6 +121,9 @@ pub struct SlamConfig {
     /// Reading: the scored estimate, the weighted particle mean (default)
     /// or the plain mean of eq. 22.
     pub estimate: ScoredEstimate,
+    /// Reading: the optimiser's search box, around each particle's proposal
+    /// (default, `box_sigmas` wide) or around the whole particle cloud.
+    pub search_box: SearchBox,
     /// The causal smoother re-solves its prefix after every `causal_every`-th
     /// scan (≥ 1; [`crate::slam::smoother::causal::CausalOptions::every`]).
     /// Ignored by the other algorithms.
@@ -142,6 +145,7 @@ impl Default for SlamConfig {
             fitness_covariance: FitnessCovariance::default(),
             resample: ResampleRule::default(),
             estimate: ScoredEstimate::default(),
+            search_box: SearchBox::default(),
             causal_every: crate::slam::smoother::causal::CausalOptions::default().every,
         }
     }

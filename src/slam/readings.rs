@@ -68,3 +68,18 @@ pub enum ScoredEstimate {
     /// The plain mean of the particles, as eq. 22 writes `x̄ = (1/M) Σ xᵢ`.
     Plain,
 }
+
+/// The optimiser's search box (eqs. 9 and 16 need one; the paper gives
+/// none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SearchBox {
+    /// Each particle's proposal mean ± k·σ of its refined proposal
+    /// (`k` = `SlamConfig::box_sigmas`; the default).
+    #[default]
+    Proposal,
+    /// One box for every particle: the bounding box of the sampled poses of
+    /// the whole set (headings relative to the first particle's, wrapped),
+    /// at least `2 · SIGMA_FLOOR` wide; `box_sigmas` is not used.
+    Cloud,
+}

@@ -29,7 +29,9 @@ use std::time::Instant;
 
 pub use super::association::{Association, AssociationCounts};
 pub use super::config::{Algorithm, SlamConfig};
-pub use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
+pub use super::readings::{
+    FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
+};
 pub use super::store::StoreKind;
 
 /// Everything a run produced: estimates, errors and diagnostics.

@@ -79,7 +79,9 @@ use crate::slam::association::{
 };
 use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::{Event, Measurement, SlamLog};
-use crate::slam::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate};
+use crate::slam::readings::{
+    FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
+};
 use crate::slam::spd::{CHECK_EVERY, check_spd};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
@@ -130,6 +132,7 @@ struct Readings {
     fitness: FitnessCovariance,
     resample: ResampleRule,
     estimate: ScoredEstimate,
+    search_box: SearchBox,
 }
 
 /// The constants every particle needs in one pass.
@@ -246,6 +249,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 fitness: cfg.fitness_covariance,
                 resample: cfg.resample,
                 estimate: cfg.estimate,
+                search_box: cfg.search_box,
             },
             set,
             works: vec![Work::default(); n],
@@ -563,6 +567,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 z,
                 &self.r_inv,
                 self.box_sigmas,
+                self.readings.search_box,
                 self.readings.fitness,
             );
             let pop = Population {

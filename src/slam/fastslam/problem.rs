@@ -10,7 +10,8 @@
 //!   and optionally minus the log prior (a MAP objective);
 //! - bounds: the proposal mean ± k·σ (`k` = `SlamConfig::box_sigmas`,
 //!   default 3), σ from the refined proposal covariance's diagonal, at least
-//!   [`SIGMA_FLOOR`];
+//!   [`SIGMA_FLOOR`]; or, by [`SearchBox::Cloud`], the bounding box of all
+//!   the particles' sampled poses;
 //! - log prior: `log N(g; predicted mean, predicted Pv + PRIOR_FLOOR·I)` (for
 //!   a posterior-preserving move such as DE-MC).
 //!
@@ -23,9 +24,10 @@
 use super::Work;
 use super::gauss::PoseGaussian;
 use super::particle::Particle;
+use crate::num::wrap_angle;
 use crate::optim::GenomeProblem;
 use crate::slam::log::Measurement;
-use crate::slam::readings::FitnessCovariance;
+use crate::slam::readings::{FitnessCovariance, SearchBox};
 use crate::slam::sensor::{innovation, observe};
 use crate::slam::store::LandmarkStore;
 use crate::slam::vehicle::Pose;
@@ -58,6 +60,8 @@ pub struct PoseProblem<'a, S> {
     missing: Vec<bool>,
     priors: Vec<Option<PoseGaussian>>,
     box_sigmas: f64,
+    /// `(lower, upper)` shared by every particle ([`SearchBox::Cloud`]).
+    cloud: Option<([f64; 3], [f64; 3])>,
     /// Per particle, `Σₖ ½ log det(2π Sfₖ)` (empty with `R`): with it the
     /// objective is exactly `−log Πₖ N(νₖ; 0, Sfₖ)`, so a weight set from
     /// it compares particles correctly.
@@ -72,6 +76,7 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
         z: &'a [Measurement],
         r_inv: &'a Matrix2<f64>,
         box_sigmas: f64,
+        search_box: SearchBox,
         fitness: FitnessCovariance,
     ) -> Self {
         let priors = works
@@ -131,6 +136,7 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
             missing,
             priors,
             box_sigmas,
+            cloud: (search_box == SearchBox::Cloud).then(|| cloud_box(particles)),
             sf_norm,
             with_prior: fitness == FitnessCovariance::SfPrior,
         }
@@ -168,6 +174,28 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
     }
 }
 
+/// The bounding box of the particles' poses, each side at least
+/// `2 · SIGMA_FLOOR` wide; headings as offsets from the first particle's
+/// (wrapped), so a cloud across ±π gets a narrow box, not the whole circle.
+fn cloud_box<S>(particles: &[Particle<S>]) -> ([f64; 3], [f64; 3]) {
+    let h0 = particles.first().map_or(0.0, |p| p.pose.z);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in particles {
+        let v = [p.pose.x, p.pose.y, h0 + wrap_angle(p.pose.z - h0)];
+        for j in 0..3 {
+            lo[j] = lo[j].min(v[j]);
+            hi[j] = hi[j].max(v[j]);
+        }
+    }
+    for j in 0..3 {
+        let pad = (SIGMA_FLOOR - 0.5 * (hi[j] - lo[j])).max(0.0);
+        lo[j] -= pad;
+        hi[j] += pad;
+    }
+    (lo, hi)
+}
+
 impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
     fn dim(&self) -> usize {
         3
@@ -188,6 +216,11 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
         j == 2
     }
     fn bounds(&self, i: usize, lower: &mut [f64], upper: &mut [f64]) {
+        if let Some((lo, hi)) = &self.cloud {
+            lower.copy_from_slice(lo);
+            upper.copy_from_slice(hi);
+            return;
+        }
         // A particle that re-observed nothing was drawn from its prediction.
         let (mean, cov) = self.works[i].gaussians.proposal;
         for j in 0..3 {
@@ -200,5 +233,32 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
         self.priors[i]
             .as_ref()
             .map(|p| p.log_density(&Pose::new(g[0], g[1], g[2])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slam::store::FlatStore;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn the_cloud_box_bounds_every_pose_and_wraps_headings() {
+        let poses = [
+            Pose::new(1.0, -2.0, PI - 0.1),
+            Pose::new(3.0, 0.5, -PI + 0.05),
+            Pose::new(2.0, -1.0, PI - 0.2),
+        ];
+        let set: Vec<Particle<FlatStore>> = poses.iter().map(|p| Particle::new(*p)).collect();
+        let (lo, hi) = cloud_box(&set);
+        assert_eq!((lo[0], hi[0], lo[1], hi[1]), (1.0, 3.0, -2.0, 0.5));
+        // headings: from π − 0.2 to π + 0.05 (not the whole circle)
+        assert!((lo[2] - (PI - 0.2)).abs() < 1e-12, "{}", lo[2]);
+        assert!((hi[2] - (PI + 0.05)).abs() < 1e-12, "{}", hi[2]);
+        // one particle: a box of width 2·SIGMA_FLOOR around it
+        let (lo, hi) = cloud_box(&set[..1]);
+        for j in 0..3 {
+            assert!((hi[j] - lo[j] - 2.0 * SIGMA_FLOOR).abs() < 1e-15);
+        }
     }
 }
