@@ -104,6 +104,22 @@ fn paper_map() -> Option<Map> {
     Some(Map::from_mat(&p).expect("the paper's map reads"))
 }
 
+/// `f(k)` for `k = 0..n` on two threads, in order of `k`.
+fn on_two_threads<T: Send>(n: u64, f: impl Fn(u64) -> T + Sync) -> Vec<T> {
+    std::thread::scope(|s| {
+        let f = &f;
+        let workers: Vec<_> = (0..2u64)
+            .map(|w| s.spawn(move || (w..n).step_by(2).map(|k| (k, f(k))).collect::<Vec<_>>()))
+            .collect();
+        let mut all: Vec<_> = workers
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect();
+        all.sort_by_key(|x| x.0);
+        all.into_iter().map(|x| x.1).collect()
+    })
+}
+
 /// The data seed of log `k` in a seed family.
 type SeedOf = fn(u64) -> u64;
 
@@ -139,29 +155,11 @@ fn floors_over_many_logs_of_both_seed_families() {
     ];
     let mut means = Vec::new();
     for (name, seed) in &families {
-        let per_log: Vec<(f64, f64)> = std::thread::scope(|s| {
-            let workers: Vec<_> = (0..2u64)
-                .map(|w| {
-                    let (map, sim, cfg, seed) = (&map, &sim, &cfg, *seed);
-                    s.spawn(move || {
-                        (0..n)
-                            .filter(|k| k % 2 == w)
-                            .map(|k| {
-                                let log = simulate(map, sim, seed(k)).unwrap();
-                                let sm = run(&Algorithm::Smoother, &log, cfg).unwrap();
-                                let ekf = run(&Algorithm::EkfSlam, &log, cfg).unwrap();
-                                (k, (sm.robot_rmse, ekf.robot_rmse))
-                            })
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            let mut all: Vec<_> = workers
-                .into_iter()
-                .flat_map(|h| h.join().unwrap())
-                .collect();
-            all.sort_by_key(|x| x.0);
-            all.into_iter().map(|x| x.1).collect()
+        let per_log = on_two_threads(n, |k| {
+            let log = simulate(&map, &sim, seed(k)).unwrap();
+            let sm = run(&Algorithm::Smoother, &log, &cfg).unwrap();
+            let ekf = run(&Algorithm::EkfSlam, &log, &cfg).unwrap();
+            (sm.robot_rmse, ekf.robot_rmse)
         });
         assert_eq!(per_log.len() as u64, n);
         let sm: Vec<f64> = per_log.iter().map(|x| x.0).collect();
@@ -220,29 +218,11 @@ fn causal_floor_over_the_plain_seeds() {
         ..SimConfig::paper()
     };
     let cfg = SlamConfig::default();
-    let per_log: Vec<(f64, f64, f64)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..2u64)
-            .map(|w| {
-                let (map, sim, cfg) = (&map, &sim, &cfg);
-                s.spawn(move || {
-                    (0..30u64)
-                        .filter(|k| k % 2 == w)
-                        .map(|k| {
-                            let log = simulate(map, sim, k).unwrap();
-                            let c = run(&Algorithm::CausalSmoother, &log, cfg).unwrap();
-                            let sm = run(&Algorithm::Smoother, &log, cfg).unwrap();
-                            (k, (c.robot_rmse, sm.robot_rmse, c.wall_time_s))
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        let mut all: Vec<_> = workers
-            .into_iter()
-            .flat_map(|h| h.join().unwrap())
-            .collect();
-        all.sort_by_key(|x| x.0);
-        all.into_iter().map(|x| x.1).collect()
+    let per_log = on_two_threads(30, |k| {
+        let log = simulate(&map, &sim, k).unwrap();
+        let c = run(&Algorithm::CausalSmoother, &log, &cfg).unwrap();
+        let sm = run(&Algorithm::Smoother, &log, &cfg).unwrap();
+        (c.robot_rmse, sm.robot_rmse, c.wall_time_s)
     });
     assert_eq!(per_log.len(), 30);
     for (name, i) in [("causal smoother", 0), ("hindsight smoother", 1)] {

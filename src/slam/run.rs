@@ -123,8 +123,7 @@ pub fn run(alg: &Algorithm, log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult
     match alg {
         Algorithm::FastSlam1 | Algorithm::FastSlam2 => {}
         Algorithm::EkfSlam => return run_ekf_slam(log, cfg),
-        Algorithm::Smoother => return run_smoother(log, cfg),
-        Algorithm::CausalSmoother => return run_causal_smoother(log, cfg),
+        Algorithm::Smoother | Algorithm::CausalSmoother => return run_smoother(log, cfg, *alg),
     }
     match cfg.store {
         StoreKind::Tree => run_fastslam::<TreeStore>(*alg, log, cfg),
@@ -201,39 +200,29 @@ fn check_gaussian(alg: Algorithm, cfg: &SlamConfig) -> Result<()> {
     Ok(())
 }
 
-fn run_smoother(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
-    check_gaussian(Algorithm::Smoother, cfg)?;
-    let start = Instant::now();
-    let out = crate::slam::smoother::smooth(log, &Default::default())?;
-    let covs = vec![Matrix3::from_element(f64::NAN); log.truth.len()];
-    Ok(finish(
-        Algorithm::Smoother,
-        log,
-        out.path,
-        &covs,
-        &out.landmarks,
-        true,
-        Diagnostics::default(),
-        start,
-    ))
-}
-
-fn run_causal_smoother(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
+/// The hindsight smoother or the causal one (every `causal_every` scans).
+fn run_smoother(log: &SlamLog, cfg: &SlamConfig, alg: Algorithm) -> Result<RunResult> {
     use crate::slam::smoother::causal::{CausalOptions, causal};
-    check_gaussian(Algorithm::CausalSmoother, cfg)?;
+    check_gaussian(alg, cfg)?;
     let start = Instant::now();
-    let opts = CausalOptions {
-        every: cfg.causal_every,
-        ..CausalOptions::default()
+    let (path, map) = if alg == Algorithm::CausalSmoother {
+        let opts = CausalOptions {
+            every: cfg.causal_every,
+            ..CausalOptions::default()
+        };
+        let out = causal(log, &opts)?;
+        (out.path, out.landmarks)
+    } else {
+        let out = crate::slam::smoother::smooth(log, &Default::default())?;
+        (out.path, out.landmarks)
     };
-    let out = causal(log, &opts)?;
     let covs = vec![Matrix3::from_element(f64::NAN); log.truth.len()];
     Ok(finish(
-        Algorithm::CausalSmoother,
+        alg,
         log,
-        out.path,
+        path,
         &covs,
-        &out.landmarks,
+        &map,
         true,
         Diagnostics::default(),
         start,

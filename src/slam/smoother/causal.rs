@@ -138,6 +138,13 @@ mod tests {
         log
     }
 
+    fn every(n: usize) -> CausalOptions {
+        CausalOptions {
+            every: n,
+            ..Default::default()
+        }
+    }
+
     fn truth_pose(f: &crate::slam::log::Fix) -> Pose {
         Pose::new(f.xy.x, f.xy.y, f.heading.unwrap())
     }
@@ -150,14 +157,7 @@ mod tests {
             ..SimConfig::paper()
         };
         let log = log(&cfg, 2, 1500);
-        let c = causal(
-            &log,
-            &CausalOptions {
-                every: 3,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = causal(&log, &every(3)).unwrap();
         assert!(c.solves > 10, "{} solves", c.solves);
         for f in &log.truth {
             let d = pose_delta(&c.path[f.after_event], &truth_pose(f));
@@ -176,14 +176,7 @@ mod tests {
             .iter()
             .rposition(|e| matches!(e, Event::Observe { z } if !z.is_empty()))
             .unwrap();
-        let c = causal(
-            &log,
-            &CausalOptions {
-                every: 1,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = causal(&log, &every(1)).unwrap();
         let s = smooth(&log, &SolverOptions::default()).unwrap();
         let d = pose_delta(&c.path[last_scan], &s.path[last_scan]);
         assert!(d.amax() < 1e-7, "{d}");
@@ -214,14 +207,7 @@ mod tests {
             ..p
         };
         let log = log(&cfg, 6, 1200);
-        let c = causal(
-            &log,
-            &CausalOptions {
-                every: 1,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = causal(&log, &every(1)).unwrap();
         let ekf = run_ekf(&log).unwrap();
         let (mut gap, mut err) = (0.0f64, 0.0f64);
         for f in log.truth.iter().filter(|f| f.after_event > 100) {
@@ -236,15 +222,7 @@ mod tests {
     #[test]
     fn zero_interval_is_a_clear_error() {
         let log = log(&SimConfig::paper(), 1, 100);
-        let err = causal(
-            &log,
-            &CausalOptions {
-                every: 0,
-                ..Default::default()
-            },
-        )
-        .unwrap_err()
-        .to_string();
+        let err = causal(&log, &every(0)).unwrap_err().to_string();
         assert!(err.contains("every"), "{err}");
     }
 }
