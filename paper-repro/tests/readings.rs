@@ -17,8 +17,9 @@ fn readings_config_runs_end_to_end() {
     for r in recs {
         by.entry(r.algorithm.as_str()).or_default().push(r);
     }
-    // 3 default rows + 2 per optimiser reading + 3 per filter reading
-    assert_eq!(by.len(), 3 + 2 * 6 + 3 * 2, "{:?}", by.keys());
+    // 3 default rows + 2 per optimiser reading (order, weight, Sf, Sf + prior,
+    // three boxes, scope) + 3 per filter reading (resampling, estimate)
+    assert_eq!(by.len(), 3 + 2 * 8 + 3 * 2, "{:?}", by.keys());
     assert!(by.values().all(|v| v.len() == 2));
     for (name, v) in &by {
         for r in v {
@@ -66,7 +67,7 @@ fn run_cheap(name: &str) -> Vec<RunRecord> {
         .unwrap()
         .1;
     let cheap = text
-        .replacen("particles = [10, 50]", "particles = [6]", 1)
+        .replacen("particles = [10, 30, 50]", "particles = [6]", 1)
         .replacen("preset = \"paper\"", "preset = \"paper\"\nspeed = 4.0", 1);
     assert_ne!(cheap, text);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cheap_{name}"));
