@@ -272,13 +272,6 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
     s
 }
 
-/// The paper's claimed effects tested: for every row with an optimiser and
-/// a published robot RMSE, the paper's ratio to its FastSLAM 2.0 row applied
-/// to this experiment's FastSLAM 2.0 mean is the claimed difference; it is
-/// excluded where it lies outside the paired t-CI at the Bonferroni level
-/// for all the rows, and the Wilcoxon signed-rank tests (against no
-/// difference, and against the claimed one, Holm-adjusted) stand beside it
-/// for the long right tail of per-run RMSE.
 /// The reading a row name carries: `"DE-FastSLAM | box 1 sigma"` is
 /// `("DE-FastSLAM", Some("box 1 sigma"))`.
 fn reading_of(name: &str) -> (&str, Option<&str>) {
@@ -288,6 +281,16 @@ fn reading_of(name: &str) -> (&str, Option<&str>) {
     }
 }
 
+/// The paper's claimed effects tested: for every row with an optimiser and
+/// a published robot RMSE, the paper's ratio to its FastSLAM 2.0 row applied
+/// to this experiment's FastSLAM 2.0 mean is the claimed difference; it is
+/// excluded where it lies outside the paired t-CI at the Bonferroni level
+/// for all the rows, and the Wilcoxon signed-rank tests (against no
+/// difference, and against the claimed one, Holm-adjusted) stand beside it
+/// for the long right tail of per-run RMSE. A row of a readings config
+/// (`DE-FastSLAM | …`, no paper values of its own) takes the paper's value
+/// of its algorithm from the built-in paper.toml and is paired with the
+/// FastSLAM 2.0 row of its own reading where there is one.
 fn claims(exp: &Experiment, cells: &Cells<'_>) -> String {
     let mut s = String::new();
     // The paper's values: this config's, or (a readings config on the

@@ -47,7 +47,7 @@ pub struct CausalOptions {
 impl Default for CausalOptions {
     /// `every = 16` (halving it to 8 moves the mean RMSE on the paper's
     /// scenario by a small fraction of its standard error: BENCHMARKS.md,
-    /// "Causal floor"); the solver's default but for its first damping,
+    /// "Floors on the paper's map"); the solver's default but for its first damping,
     /// `μ = 1e-12` (each prefix starts next to its optimum, and damping
     /// slows the long-wavelength modes of the path first).
     fn default() -> Self {
