@@ -29,7 +29,7 @@ use metapf::filter::FilterBuilder;
 use metapf::model::library::Ungm;
 use metapf::optim::de::strategy::*;
 use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
-use metapf::optim::{SearchPopulation, WeightOptimizer, presets};
+use metapf::optim::{Evaluator, SearchPopulation, WeightOptimizer, presets};
 use metapf::rng::{purpose, stream};
 use std::hint::black_box;
 
@@ -55,7 +55,7 @@ fn de_generation_on<W: Measurement>(c: &mut Criterion<W>, name: &str) {
     let mut pop =
         SearchPopulation::uniform(&[-1.0; D], &[1.0; D], NP, &[false, false, true], &mut rng)
             .unwrap();
-    pop.evaluate_all(&mut sphere);
+    pop.evaluate_all(&mut Evaluator::new(&mut sphere));
     for s in builtin() {
         let name = tag(s.as_ref()).replace('/', "-");
         let entries = [StrategyEntry {
@@ -69,7 +69,14 @@ fn de_generation_on<W: Measurement>(c: &mut Criterion<W>, name: &str) {
         group.bench_function(&name, |b| {
             b.iter_batched_ref(
                 || pop.clone(),
-                |p| black_box(eng.generation(&mut ev, p, &mut sphere, &mut rng)),
+                |p| {
+                    black_box(eng.generation(
+                        &mut ev,
+                        p,
+                        &mut Evaluator::new(&mut sphere),
+                        &mut rng,
+                    ))
+                },
                 BatchSize::SmallInput,
             )
         });
@@ -81,7 +88,7 @@ fn de_generation_on<W: Measurement>(c: &mut Criterion<W>, name: &str) {
     group.bench_function("mde-phase", |b| {
         b.iter_batched_ref(
             || pop.clone(),
-            |p| black_box(eng.generation(&mut ev, p, &mut sphere, &mut rng)),
+            |p| black_box(eng.generation(&mut ev, p, &mut Evaluator::new(&mut sphere), &mut rng)),
             BatchSize::SmallInput,
         )
     });

@@ -23,7 +23,7 @@ use clap::Parser;
 use metapf::optim::de::strategy::*;
 use metapf::optim::de::{DeConfig, MdeConfig, StrategyEntry};
 use metapf::optim::objective::{Ackley, Objective, Rastrigin, Rosenbrock, Sphere};
-use metapf::optim::{Minimizer, Param, minimize, presets};
+use metapf::optim::{Param, WeightOptimizer, minimize, presets};
 use rayon::prelude::*;
 
 const D: usize = 10;
@@ -36,8 +36,8 @@ fn strategies() -> Vec<(String, Box<dyn MutationStrategy>)> {
         .collect()
 }
 
-fn rows() -> Vec<(String, Box<dyn Minimizer>)> {
-    let mut rows: Vec<(String, Box<dyn Minimizer>)> = Vec::new();
+fn rows() -> Vec<(String, Box<dyn WeightOptimizer>)> {
+    let mut rows: Vec<(String, Box<dyn WeightOptimizer>)> = Vec::new();
     for (label, s) in strategies() {
         let de = DeConfig {
             strategy: s,
@@ -106,16 +106,16 @@ fn app(args: Args) -> metapf::Result<()> {
         None => None,
     };
     let built = rows();
-    let mut table: Vec<(String, &dyn Minimizer)> =
+    let mut table: Vec<(String, &dyn WeightOptimizer)> =
         built.iter().map(|(l, o)| (l.clone(), o.as_ref())).collect();
     if let Some(o) = &extra {
-        let m = o.as_minimizer().ok_or_else(|| {
+        let np = o.searcher().map(|s| s.population_size()).ok_or_else(|| {
             metapf::Error::config(
                 "optimizer",
                 format!("`{}` does not minimise plain functions", o.name()),
             )
         })?;
-        table.push((format!("{} (NP {})", o.name(), m.population_size()), m));
+        table.push((format!("{} (NP {np})", o.name()), o.as_ref()));
     }
 
     let functions: [(&str, &(dyn Objective<f64> + Sync), f64); 4] = [

@@ -10,8 +10,8 @@ use metapf::optim::de::{DeConfig, DeEngine, MdeConfig, StrategyEntry, StrategyPl
 use metapf::optim::engine::search;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::optim::{
-    GenomeProblem, Limits, OptimReport, Population, SearchPopulation, StepContext, Termination,
-    WeightOptimizer,
+    Evaluator, GenomeProblem, Limits, OptimReport, Population, SearchPopulation, StepContext,
+    Termination, WeightOptimizer,
 };
 use metapf::rng::stream;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
@@ -163,12 +163,20 @@ fn the_engine_counts_skipped_generations_as_run() {
         let mut pop =
             SearchPopulation::uniform(&[-1.0; 2], &[1.0; 2], 8, &[false, true], &mut rng).unwrap();
         let mut bowl = |_: usize, x: &[f64]| x.iter().map(|v| (v - 0.3).powi(2)).sum::<f64>();
-        pop.evaluate_all(&mut bowl);
+        pop.evaluate_all(&mut Evaluator::new(&mut bowl));
         let de = DeEngine::new(entries.to_vec(), 8, StrategyPlan::Fixed(0))
             .unwrap()
             .with_exact_exit(exit);
         let mut trace = Vec::new();
-        let r = search(&de, &mut pop, &mut bowl, &mut rng, limits, Some(&mut trace)).unwrap();
+        let r = search(
+            &de,
+            &mut pop,
+            &mut Evaluator::new(&mut bowl),
+            &mut rng,
+            limits,
+            Some(&mut trace),
+        )
+        .unwrap();
         (pop, r.extra, trace, r.stats)
     };
     let (a, b) = (go(true), go(false));

@@ -210,17 +210,10 @@ fn every_config_round_trips_to_the_same_results() {
             assert_eq!(ra.report, rb.report);
         }
         // and as minimisers
-        if let Some(m) = opt.as_minimizer() {
+        if opt.searcher().is_some() {
             let again = from_json_str(&json).unwrap();
-            let x = minimize(m, &Rastrigin, &[(-5.12, 5.12); 4], 3, 2_000).unwrap();
-            let y = minimize(
-                again.as_minimizer().unwrap(),
-                &Rastrigin,
-                &[(-5.12, 5.12); 4],
-                3,
-                2_000,
-            )
-            .unwrap();
+            let x = minimize(opt.as_ref(), &Rastrigin, &[(-5.12, 5.12); 4], 3, 2_000).unwrap();
+            let y = minimize(again.as_ref(), &Rastrigin, &[(-5.12, 5.12); 4], 3, 2_000).unwrap();
             assert_eq!(x, y, "{}", opt.name());
         }
     }

@@ -11,7 +11,7 @@ use metapf::optim::de::{
 };
 use metapf::optim::objective::Sphere;
 use metapf::optim::{
-    Limits, Param, SearchPopulation, WeightOptimizer, minimize, presets, repair_eq16,
+    Evaluator, Limits, Param, SearchPopulation, WeightOptimizer, minimize, presets, repair_eq16,
 };
 use metapf::rng::stream;
 use optim_common::{Bowls, run_once};
@@ -27,7 +27,7 @@ fn population(np: usize, d: usize, lo: f64, hi: f64, seed: u64) -> SearchPopulat
     let mut p =
         SearchPopulation::uniform(&vec![lo; d], &vec![hi; d], np, &vec![false; d], &mut rng)
             .unwrap();
-    p.evaluate_all(&mut sphere);
+    p.evaluate_all(&mut Evaluator::new(&mut sphere));
     p
 }
 
@@ -45,7 +45,12 @@ fn trials_of_one_generation(
     let eng = DeEngine::new(entries.to_vec(), pop.np, StrategyPlan::Fixed(0)).unwrap();
 
     let mut ev = eng.state(pop.np, pop.d).unwrap();
-    eng.generation(&mut ev, pop, &mut obj, &mut stream(seed, &[2]));
+    eng.generation(
+        &mut ev,
+        pop,
+        &mut Evaluator::new(&mut obj),
+        &mut stream(seed, &[2]),
+    );
     seen
 }
 
@@ -126,7 +131,7 @@ fn eq10_trials_with_cr_one_are_mutants_from_distinct_indices() {
         &[false; 3],
     )
     .unwrap();
-    pop2.evaluate_all(&mut sphere);
+    pop2.evaluate_all(&mut Evaluator::new(&mut sphere));
     let before = pop2.clone();
     let trials = trials_of_one_generation(&entries, &mut pop2, 5);
     for (i, u) in trials.iter().enumerate() {
@@ -202,7 +207,7 @@ fn eq16_repairs_the_angle_gene_too_across_the_seam() {
         SearchPopulation::from_genomes(genomes, vec![-1.0, lo], vec![1.0, hi], &angles).unwrap();
     let target = 3.0 - 1.5;
     let mut f = |_: usize, g: &[f64]| (g[0] - 5.0).powi(2) + wrap_angle(g[1] - target).powi(2);
-    pop.evaluate_all(&mut f);
+    pop.evaluate_all(&mut Evaluator::new(&mut f));
     let entries = [StrategyEntry::new(Rand1 {}, 2.0, 1.0)];
     let eng = DeEngine::new(entries.to_vec(), n, StrategyPlan::Fixed(0)).unwrap();
 
@@ -213,7 +218,7 @@ fn eq16_repairs_the_angle_gene_too_across_the_seam() {
         f(r, g)
     };
     for _ in 0..20 {
-        eng.generation(&mut ev, &mut pop, &mut obj, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut Evaluator::new(&mut obj), &mut rng);
     }
     let c = 0.5 * (lo + hi);
     assert!(all.iter().all(|g| (-1.0..=1.0).contains(&g[0])));
@@ -246,7 +251,7 @@ fn eq17_selection_accepts_a_trial_no_worse_and_keeps_a_worse_one() {
             cr: Param::Fixed(0.9),
         }];
         let mut pop = population(12, 4, -5.0, 5.0, 10 + k as u64);
-        pop.evaluate_all(&mut |_: usize, g: &[f64]| f(g));
+        pop.evaluate_all(&mut Evaluator::new(&mut |_: usize, g: &[f64]| f(g)));
         let eng = DeEngine::new(entries.to_vec(), 12, StrategyPlan::Fixed(0)).unwrap();
 
         let mut ev = eng.state(12, 4).unwrap();
@@ -258,10 +263,10 @@ fn eq17_selection_accepts_a_trial_no_worse_and_keeps_a_worse_one() {
             let (improved, _) = eng.generation(
                 &mut ev,
                 &mut pop,
-                &mut |_: usize, g: &[f64]| {
+                &mut Evaluator::new(&mut |_: usize, g: &[f64]| {
                     seen.push(g.to_vec());
                     f(g)
-                },
+                }),
                 &mut rng,
             );
             let trials = &seen[seen.len() - 12..];
@@ -370,7 +375,12 @@ fn mde_selection_phase_uses_all_then_only_the_winner() {
     let mut ev = eng.state(np, 3).unwrap();
     let mut rng = stream(21, &[0]);
     for g in 0..120 {
-        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
+        eng.generation(
+            &mut ev,
+            &mut pop,
+            &mut Evaluator::new(&mut sphere),
+            &mut rng,
+        );
         let u = ev.usage();
         if g < 49 {
             assert!(u.winner.is_none());
@@ -415,7 +425,12 @@ fn selection_phase_zero_draws_uniformly_forever() {
     let mut ev = eng.state(10, 3).unwrap();
     let mut rng = stream(23, &[0]);
     for _ in 0..300 {
-        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
+        eng.generation(
+            &mut ev,
+            &mut pop,
+            &mut Evaluator::new(&mut sphere),
+            &mut rng,
+        );
     }
     let u = ev.usage();
     assert!(u.winner.is_none());
@@ -441,7 +456,12 @@ fn success_rate_score_is_wins_per_use() {
     let mut ev = eng.state(10, 3).unwrap();
     let mut rng = stream(25, &[0]);
     for _ in 0..30 {
-        eng.generation(&mut ev, &mut pop, &mut sphere, &mut rng);
+        eng.generation(
+            &mut ev,
+            &mut pop,
+            &mut Evaluator::new(&mut sphere),
+            &mut rng,
+        );
     }
     let u = ev.usage();
     let s = u.scores(SelectionScore::SuccessRate);
@@ -664,12 +684,12 @@ fn run_plan(
     let (lo, hi) = (vec![-2.0; d], vec![3.0; d]);
     let mut pop = SearchPopulation::uniform(&lo, &hi, 12, &angles, &mut rng).unwrap();
     let mut obj = |_: usize, g: &[f64]| g.iter().map(|v| (v - 0.5).powi(2)).sum::<f64>();
-    pop.evaluate_all(&mut obj);
+    pop.evaluate_all(&mut Evaluator::new(&mut obj));
     let eng = DeEngine::new(entries.to_vec(), 12, plan).unwrap();
 
     let mut ev = eng.state(12, d).unwrap();
     for _ in 0..generations {
-        eng.generation(&mut ev, &mut pop, &mut obj, &mut rng);
+        eng.generation(&mut ev, &mut pop, &mut Evaluator::new(&mut obj), &mut rng);
     }
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     (

@@ -81,11 +81,7 @@ macro_rules! optimiser {
             }
         }
 
-        impl PopulationOptimizer for $t {
-            type Engine = Self;
-            fn engine(&self) -> Cow<'_, Self> {
-                Cow::Borrowed(self)
-            }
+        impl $t {
             fn settings(&self) -> RunSettings {
                 RunSettings::new(Scope::PerParticle, self.g_max, None, WeightUpdate::Fitness)
             }
@@ -97,8 +93,7 @@ macro_rules! optimiser {
                 format!("{}{}", $tag, if self.bug { " (broken)" } else { "" })
             }
             fn validate(&self) -> Result<()> {
-                self.settings().validate()?;
-                self.check_np(self.np, "np")
+                self.settings().check(self)
             }
             fn optimize(
                 &mut self,
@@ -106,10 +101,10 @@ macro_rules! optimiser {
                 pop: Population<'_>,
                 ctx: StepContext,
             ) -> Result<OptimReport> {
-                Ok(self.run_step(p, pop, ctx)?.0)
+                Ok(run_scoped(&*self, self.settings(), p, pop, ctx)?.0)
             }
-            fn as_minimizer(&self) -> Option<&dyn Minimizer> {
-                Some(self)
+            fn searcher(&self) -> Option<Searcher<'_>> {
+                Some(Searcher::new(Cow::Borrowed(self), self.settings().limits))
             }
         }
     };
@@ -202,11 +197,11 @@ macro_rules! one_trial_engine {
             fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
                 Ok(vec![0.0; pop.d])
             }
-            fn step<O: PopulationObjective + ?Sized>(
+            fn step(
                 &self,
                 u: &mut Vec<f64>,
                 pop: &mut SearchPopulation,
-                obj: &mut O,
+                obj: &mut Evaluator<'_>,
                 rng: &mut Rng,
             ) -> Generation {
                 for i in 0..pop.np {
@@ -241,11 +236,11 @@ impl Engine for TwoCandidates {
     fn start(&self, pop: &SearchPopulation) -> Result<[Vec<f64>; 2]> {
         Ok([vec![0.0; pop.d], vec![0.0; pop.d]])
     }
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         [u, w]: &mut [Vec<f64>; 2],
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation {
         for i in 0..pop.np {

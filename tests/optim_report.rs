@@ -8,7 +8,8 @@ use metapf::optim::de::DeConfig;
 use metapf::optim::demc::DeMcConfig;
 use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
-    EarlyStop, Limits, Minimizer, OptimReport, SearchPopulation, Termination, presets,
+    EarlyStop, Evaluator, Limits, OptimReport, SearchPopulation, Termination, WeightOptimizer,
+    presets,
 };
 use metapf::rng::stream;
 use optim_common::{Bowls, WithPrior, run_once};
@@ -77,14 +78,22 @@ fn an_evaluation_budget_is_a_termination_of_its_own() {
         pop.randomize_row(r, &mut rng);
     }
     let mut sphere = |_: usize, g: &[f64]| g.iter().map(|v| v * v).sum::<f64>();
-    pop.evaluate_all(&mut sphere);
+    pop.evaluate_all(&mut Evaluator::new(&mut sphere));
     let limits = Limits {
         g_max: 100,
         max_evaluations: Some(35), // room for 3 generations of 10 trials
         early_stop: None,
     };
     let s = de
-        .search_population(&mut pop, &mut sphere, &mut rng, limits, None)
+        .searcher()
+        .unwrap()
+        .search(
+            &mut pop,
+            &mut Evaluator::new(&mut sphere),
+            &mut rng,
+            limits,
+            None,
+        )
         .unwrap();
     assert_eq!((s.stats.generations, s.stats.evaluations), (3, 30));
     assert_eq!(s.stats.termination, Termination::MaxEvaluations);
@@ -148,7 +157,7 @@ fn last_improvement_and_trace<E: metapf::optim::Engine>(
     )
     .unwrap();
     let mut sphere = |_: usize, g: &[f64]| g.iter().map(|v| v * v).sum::<f64>();
-    pop.evaluate_all(&mut sphere);
+    pop.evaluate_all(&mut Evaluator::new(&mut sphere));
     let start = pop.fitness[pop.best()];
     let mut trace = Vec::new();
     let limits = Limits {
@@ -159,7 +168,7 @@ fn last_improvement_and_trace<E: metapf::optim::Engine>(
     let r = metapf::optim::engine::search(
         engine,
         &mut pop,
-        &mut sphere,
+        &mut Evaluator::new(&mut sphere),
         &mut rng,
         limits,
         Some(&mut trace),
@@ -184,7 +193,6 @@ fn last_decrease(start: f64, trace: &[f64]) -> usize {
 
 #[test]
 fn last_improvement_is_the_last_generation_that_lowered_the_best() {
-    use metapf::optim::PopulationOptimizer;
     use metapf::optim::ga::GaConfig;
     let de = DeConfig {
         g_max: 200,
@@ -195,10 +203,10 @@ fn last_improvement_is_the_last_generation_that_lowered_the_best() {
     let ga = GaConfig::default();
     for seed in 0..4 {
         let runs = [
-            ("DE", last_improvement_and_trace(&*de.engine(), 1.0, seed)),
-            ("MDE", last_improvement_and_trace(&*mde.engine(), 1.0, seed)),
-            ("PSO", last_improvement_and_trace(&*pso.engine(), 1.0, seed)),
-            ("GA", last_improvement_and_trace(&*ga.engine(), 1.0, seed)),
+            ("DE", last_improvement_and_trace(&de.engine(), 1.0, seed)),
+            ("MDE", last_improvement_and_trace(&mde.engine(), 1.0, seed)),
+            ("PSO", last_improvement_and_trace(&pso, 1.0, seed)),
+            ("GA", last_improvement_and_trace(&ga, 1.0, seed)),
         ];
         for (name, (last, start, trace)) in runs {
             assert_eq!(trace.len(), 200, "{name}");
@@ -209,6 +217,6 @@ fn last_improvement_is_the_last_generation_that_lowered_the_best() {
     }
     // a box of width 0: no generation can improve; DE's exact exit skips
     // the rest, which improve nothing either
-    let (last, start, trace) = last_improvement_and_trace(&*de.engine(), 0.0, 1);
+    let (last, start, trace) = last_improvement_and_trace(&de.engine(), 0.0, 1);
     assert_eq!((last, last_decrease(start, &trace)), (0, 0));
 }

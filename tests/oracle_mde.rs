@@ -16,7 +16,7 @@ use metapf::optim::de::strategy::{Best1, Best1Ldif, CurrentToBest1, DifferenceRa
 use metapf::optim::de::{
     DeEngine, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
 };
-use metapf::optim::{Param, SearchPopulation, minimize};
+use metapf::optim::{Evaluator, Param, SearchPopulation, minimize};
 use optim_common::{Bowls, run_once};
 
 fn copy_of(s: StrategyEntry) -> StrategyEntry {
@@ -160,7 +160,7 @@ fn ldif_choices(
     let entries = [StrategyEntry::new(Best1Ldif { ranking }, 1.0, 1.0)];
     let mut pop =
         SearchPopulation::from_genomes(GENOMES.to_vec(), vec![-1e3], vec![1e3], &[false]).unwrap();
-    pop.evaluate_all(&mut |r: usize, _: &[f64]| FITNESS[r]);
+    pop.evaluate_all(&mut Evaluator::new(&mut |r: usize, _: &[f64]| FITNESS[r]));
     let eng = DeEngine::new(entries.to_vec(), 5, StrategyPlan::Fixed(0)).unwrap();
 
     let mut ev = eng.state(5, 1).unwrap();
@@ -171,10 +171,10 @@ fn ldif_choices(
         eng.generation(
             &mut ev,
             &mut pop,
-            &mut |_: usize, g: &[f64]| {
+            &mut Evaluator::new(&mut |_: usize, g: &[f64]| {
                 seen.push(g[0]);
                 trial_objective(g[0])
-            },
+            }),
             &mut rng,
         );
         assert_eq!(pop.genomes, GENOMES.to_vec(), "a trial was accepted");

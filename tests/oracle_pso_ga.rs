@@ -28,7 +28,7 @@ use metapf::num::wrap_angle;
 use metapf::optim::engine::{self, Engine};
 use metapf::optim::ga::{Crossover, GaConfig};
 use metapf::optim::pso::PsoConfig;
-use metapf::optim::{Limits, SearchPopulation};
+use metapf::optim::{Evaluator, Limits, SearchPopulation};
 use metapf::rand::RngExt;
 use metapf::rand_distr::StandardNormal;
 use metapf::rng::{Rng, stream};
@@ -49,7 +49,7 @@ fn bowl(_: usize, x: &[f64]) -> f64 {
 fn population(np: usize, seed: u64) -> SearchPopulation {
     let mut rng = stream(seed, &[1]);
     let mut pop = SearchPopulation::uniform(&LO, &HI, np, &ANGLES, &mut rng).unwrap();
-    pop.evaluate_all(&mut bowl);
+    pop.evaluate_all(&mut Evaluator::new(&mut bowl));
     pop
 }
 
@@ -168,7 +168,12 @@ fn pso_generations_equal_the_hand_written_update_bit_for_bit() {
             let mut mine = rng.clone();
             let mut swarm = cfg.start(&pop).unwrap();
             for generation in 1..=6 {
-                let spent = cfg.step(&mut swarm, &mut pop, &mut bowl, &mut rng);
+                let spent = cfg.step(
+                    &mut swarm,
+                    &mut pop,
+                    &mut Evaluator::new(&mut bowl),
+                    &mut rng,
+                );
                 oracle.generation(&cfg, &mut mine);
                 assert_eq!(spent.evaluations, cfg.np);
                 assert_eq!(
@@ -208,7 +213,15 @@ fn pso_search_over_several_generations_equals_the_hand_written_update() {
         max_evaluations: None,
         early_stop: None,
     };
-    let r = engine::search(cfg, &mut pop, &mut bowl, &mut rng, limits, None).unwrap();
+    let r = engine::search(
+        cfg,
+        &mut pop,
+        &mut Evaluator::new(&mut bowl),
+        &mut rng,
+        limits,
+        None,
+    )
+    .unwrap();
     for _ in 0..12 {
         oracle.generation(cfg, &mut mine);
     }
@@ -398,7 +411,12 @@ fn ga_generations_equal_the_hand_written_operators_bit_for_bit() {
             let mut mine = rng.clone();
             let mut state = cfg.start(&pop).unwrap();
             for generation in 1..=5 {
-                let spent = cfg.step(&mut state, &mut pop, &mut bowl, &mut rng);
+                let spent = cfg.step(
+                    &mut state,
+                    &mut pop,
+                    &mut Evaluator::new(&mut bowl),
+                    &mut rng,
+                );
                 ga_generation(&cfg, &mut genomes, &mut fitness, &mut mine, &mut counts);
                 assert_eq!(spent.evaluations, cfg.np);
                 assert_eq!(
@@ -435,7 +453,15 @@ fn ga_search_keeps_the_elites_and_equals_the_hand_written_generations() {
         early_stop: None,
     };
     let mut best = Vec::new();
-    let r = engine::search(cfg, &mut pop, &mut bowl, &mut rng, limits, Some(&mut best)).unwrap();
+    let r = engine::search(
+        cfg,
+        &mut pop,
+        &mut Evaluator::new(&mut bowl),
+        &mut rng,
+        limits,
+        Some(&mut best),
+    )
+    .unwrap();
     let mut counts = GaCounts::default();
     let mut hand_best = Vec::new();
     for _ in 0..10 {

@@ -11,7 +11,7 @@
 //!
 //! ```
 //! use metapf::optim::engine::{self, Engine, Generation, SearchStats};
-//! use metapf::optim::{Limits, PopulationObjective, SearchPopulation, repair_eq16};
+//! use metapf::optim::{Evaluator, Limits, SearchPopulation, repair_eq16};
 //! use metapf::rand::RngExt;
 //! use metapf::rng::{Rng, stream};
 //!
@@ -23,8 +23,8 @@
 //!     type Extra = ();
 //!     fn population_size(&self) -> usize { 4 }
 //!     fn start(&self, pop: &SearchPopulation) -> metapf::Result<Vec<f64>> { Ok(vec![0.0; pop.d]) }
-//!     fn step<O: PopulationObjective + ?Sized>(
-//!         &self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut O, rng: &mut Rng,
+//!     fn step(
+//!         &self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut Evaluator<'_>, rng: &mut Rng,
 //!     ) -> Generation {
 //!         for i in 0..pop.np {
 //!             let (lo, hi) = pop.bounds(i);
@@ -45,7 +45,8 @@
 //!
 //! let mut rng = stream(3, &[0]);
 //! let mut pop = SearchPopulation::uniform(&[-1.0; 2], &[1.0; 2], 4, &[false; 2], &mut rng)?;
-//! let mut sphere = |_: usize, x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+//! let mut f = |_: usize, x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+//! let mut sphere = Evaluator::new(&mut f);
 //! pop.evaluate_all(&mut sphere);
 //! let limits = Limits { g_max: 200, max_evaluations: None, early_stop: None };
 //! let r = engine::search(&OnePlusOne { sigma: 0.1 }, &mut pop, &mut sphere, &mut rng, limits, None)?;
@@ -55,7 +56,7 @@
 //! ```
 
 use super::Termination;
-use super::search::{PopulationObjective, SearchPopulation};
+use super::search::{Evaluator, SearchPopulation};
 use crate::error::{Error, Result};
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
@@ -143,11 +144,11 @@ pub trait Engine: Sync {
     /// Generation `G → G+1` on `pop`. Keep every genome inside its row's
     /// box ([`SearchPopulation::bounds`], [`super::repair_gene`]) and
     /// `fitness[i]` equal to the objective of row `i`.
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         state: &mut Self::State,
         pop: &mut SearchPopulation,
-        objective: &mut O,
+        objective: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation;
     /// Ends a search: the engine's own record of it. `stats.skipped`
@@ -251,10 +252,10 @@ impl Limits {
 /// computed. The result is bit-identical to computing them, provided the
 /// random draws they would have made are used nowhere else (each
 /// population has a stream of its own, see [`crate::optim::Scope`]).
-pub fn search<E: Engine + ?Sized, O: PopulationObjective + ?Sized>(
+pub fn search<E: Engine + ?Sized>(
     engine: &E,
     pop: &mut SearchPopulation,
-    objective: &mut O,
+    objective: &mut Evaluator<'_>,
     rng: &mut Rng,
     limits: Limits,
     mut trace: Option<&mut Vec<f64>>,

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::optim::WeightUpdate;
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
 use crate::optim::scope::Scope;
-use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
+use crate::optim::search::{Evaluator, SearchPopulation, clamp_gene, diff, sanitize};
 use crate::rng::Rng;
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -222,11 +222,11 @@ impl Engine for GaConfig {
             elite: vec![false; pop.np],
         })
     }
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         b: &mut Breeding,
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation {
         let (np, d) = (pop.np, pop.d);

@@ -28,7 +28,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`engine`] | the [`engine::Engine`] trait, the generation loop, limits, statistics |
-//! | [`scope`] | how an engine meets the particle set ([`Scope`], [`PopulationOptimizer`]) |
+//! | [`scope`] | how an engine meets the particle set ([`Scope`], [`run_scoped`], [`Searcher`]) |
 //! | [`walker`] | writing an optimiser; single-solution moves ([`per_particle`]) |
 //! | [`de`], [`pso`], [`ga`], [`demc`] | the built-in algorithms |
 //! | [`config`], [`presets`] | config files; the paper's configurations |
@@ -51,13 +51,13 @@ pub mod testing;
 pub mod walker;
 
 pub use engine::{EarlyStop, Engine, Generation, Limits, SearchResult, SearchStats};
-pub use objective::{Minimizer, Minimum, SearchSummary, minimize};
+pub use objective::{Minimum, minimize};
 pub use param::Param;
 pub use report::{OptimReport, Termination};
-pub use scope::{PopulationOptimizer, RunSettings, Scope};
+pub use scope::{RunSettings, Scope, SearchSummary, Searcher, run_scoped};
 pub use search::{
-    PopulationObjective, SearchPopulation, below, clamp_gene, diff, repair_eq16, repair_gene,
-    repair_keeps, sanitize, store_gene, unwrap_to_box,
+    Evaluator, SearchPopulation, below, clamp_gene, diff, repair_eq16, repair_gene, repair_keeps,
+    sanitize, store_gene, unwrap_to_box,
 };
 pub use walker::{Walker, per_particle};
 
@@ -69,10 +69,10 @@ pub mod prelude {
     pub use super::de::{DeConfig, MdeConfig, StrategyEntry};
     pub use super::objective::{Objective, Sphere};
     pub use super::{
-        EarlyStop, Engine, Generation, GenomeProblem, Limits, Minimizer, OptimReport, Param,
-        Population, PopulationObjective, PopulationOptimizer, RunSettings, Scope, SearchPopulation,
-        SearchResult, SearchStats, StepContext, Termination, Walker, WeightOptimizer, WeightUpdate,
-        clamp_gene, diff, minimize, per_particle, repair_eq16, repair_gene,
+        EarlyStop, Engine, Evaluator, Generation, GenomeProblem, Limits, OptimReport, Param,
+        Population, RunSettings, Scope, SearchPopulation, SearchResult, SearchStats, Searcher,
+        StepContext, Termination, Walker, WeightOptimizer, WeightUpdate, clamp_gene, diff,
+        minimize, per_particle, repair_eq16, repair_gene, run_scoped,
     };
     pub use crate::rng::{Rng, stream};
     pub use crate::{Error, Result};
@@ -230,9 +230,10 @@ pub trait WeightOptimizer: dyn_clone::DynClone + Send + Sync + std::fmt::Debug {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport>;
-    /// The optimiser as a plain-function [`Minimizer`], when it is one
-    /// (DE, MDE, PSO, GA); `None` by default.
-    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
+    /// The optimiser as a [`Searcher`] of one population, what
+    /// [`minimize`] runs on a plain function, when it is a population
+    /// method (DE, MDE, PSO, GA); `None` by default.
+    fn searcher(&self) -> Option<Searcher<'_>> {
         None
     }
 }

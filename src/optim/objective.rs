@@ -8,10 +8,10 @@
 //! the objective sees `f32`-rounded points, which is what an `f32` user
 //! asked for).
 
-use super::engine::{Limits, SearchStats};
-use super::search::{PopulationObjective, SearchPopulation};
+use super::WeightOptimizer;
+use super::search::{Evaluator, SearchPopulation};
 use crate::error::{Error, Result};
-use crate::rng::{Rng, purpose, stream};
+use crate::rng::{purpose, stream};
 use num_traits::Float;
 
 /// A function to minimise over `F`-valued vectors.
@@ -93,40 +93,6 @@ impl<F: Float> Objective<F> for Ackley {
     }
 }
 
-/// What one engine run on a population reports: the search's
-/// [`SearchStats`] and, for DE and MDE, the strategy in use at the end.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct SearchSummary {
-    /// The search's statistics.
-    pub stats: SearchStats,
-    /// The strategy in use at the end (DE: the strategy; MDE: the winner).
-    pub strategy: Option<String>,
-    /// When an MDE winner was chosen (generation count).
-    pub selected_at: Option<usize>,
-}
-
-/// An optimiser that can minimise one population against any objective:
-/// DE ([`crate::optim::de::DeConfig`]), MDE, PSO and GA. Reach it from a
-/// boxed optimiser with [`crate::optim::WeightOptimizer::as_minimizer`].
-pub trait Minimizer: Sync {
-    /// `NP` of a population.
-    fn population_size(&self) -> usize;
-    /// Validates the configuration (as `WeightOptimizer::validate`).
-    fn check(&self) -> Result<()>;
-    /// The configured `G_max` and early stop.
-    fn limits(&self) -> Limits;
-    /// Runs the engine on `pop` (already evaluated) until `limits`; with
-    /// `trace`, pushes the best objective after each generation.
-    fn search_population(
-        &self,
-        pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
-        rng: &mut Rng,
-        limits: Limits,
-        trace: Option<&mut Vec<f64>>,
-    ) -> Result<SearchSummary>;
-}
-
 /// The result of [`minimize`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Minimum<F> {
@@ -164,13 +130,22 @@ pub struct Minimum<F> {
 /// # Ok::<(), metapf::Error>(())
 /// ```
 pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
-    optimizer: &dyn Minimizer,
+    optimizer: &dyn WeightOptimizer,
     objective: &O,
     bounds: &[(F, F)],
     seed: u64,
     budget: usize,
 ) -> Result<Minimum<F>> {
-    optimizer.check()?;
+    optimizer.validate()?;
+    let optimizer = optimizer.searcher().ok_or_else(|| {
+        Error::config(
+            "type",
+            format!(
+                "`{}` is not a population method: it cannot minimise a plain function",
+                optimizer.name()
+            ),
+        )
+    })?;
     let d = bounds.len();
     if d == 0 {
         return Err(Error::input("bounds", "no dimension given"));
@@ -193,17 +168,18 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
     let mut rng = stream(seed, &[purpose::OPTIMISE]);
     let mut pop = SearchPopulation::uniform(&lower, &upper, np, &vec![false; d], &mut rng)?;
     let mut scratch: Vec<F> = vec![F::zero(); d];
-    let mut eval = |_: usize, g: &[f64]| -> f64 {
+    let mut value = |_: usize, g: &[f64]| -> f64 {
         for (s, &v) in scratch.iter_mut().zip(g) {
             *s = c(v);
         }
         objective.value(&scratch).to_f64().unwrap_or(f64::NAN)
     };
+    let mut eval = Evaluator::new(&mut value);
     let initial = pop.evaluate_all(&mut eval);
     let mut limits = optimizer.limits();
     limits.max_evaluations = Some(budget - initial);
     let mut trace = Vec::with_capacity(limits.g_max.min(budget / np.max(1) + 1));
-    let s = optimizer.search_population(&mut pop, &mut eval, &mut rng, limits, Some(&mut trace))?;
+    let s = optimizer.search(&mut pop, &mut eval, &mut rng, limits, Some(&mut trace))?;
     let b = pop.best();
     Ok(Minimum {
         x: pop.row(b).iter().map(|&v| c(v)).collect(),

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::optim::WeightUpdate;
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
 use crate::optim::scope::Scope;
-use crate::optim::search::{PopulationObjective, SearchPopulation, clamp_gene, diff, sanitize};
+use crate::optim::search::{Evaluator, SearchPopulation, clamp_gene, diff, sanitize};
 use crate::rng::Rng;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -124,11 +124,11 @@ impl Engine for PsoConfig {
             fx: vec![0.0; pop.np],
         })
     }
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         swarm: &mut Swarm,
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation {
         let (np, d) = (pop.np, pop.d);

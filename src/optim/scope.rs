@@ -1,22 +1,19 @@
 //! Population scope: how an [`Engine`] (DE, MDE, PSO, GA, or one of
 //! yours) meets the particle set, and the one driver all of them share,
-//! both as a filter stage ([`PopulationOptimizer::run_step`]) and as a
-//! plain [`Minimizer`].
+//! both as a filter stage ([`run_scoped`]) and on a plain function
+//! ([`Searcher`], what [`super::minimize`] runs).
 //!
-//! An optimiser configuration that names its engine and its
-//! [`RunSettings`] is a [`PopulationOptimizer`] and gets both scopes, the
-//! bounds, the early stop, the evaluation count, the random streams, the
-//! weight update and [`super::minimize`]. See [`super::walker`] for a
-//! worked example.
+//! An optimiser configuration is an engine and its [`RunSettings`]: its
+//! [`WeightOptimizer`](super::WeightOptimizer) impl checks them ([`RunSettings::check`]), runs a
+//! filter step with [`run_scoped`] and hands out a [`Searcher`], and it
+//! gets both scopes, the bounds, the early stop, the evaluation count,
+//! the random streams, the weight update and [`super::minimize`]. For a
+//! configuration that is its own engine the [`crate::population_optimizer`]
+//! macro writes that impl. See [`super::walker`] for a worked example.
 
-use super::engine::{self, EarlyStop, Engine, Limits};
-use super::search::{
-    OneParticleObjective, ParticleSetObjective, PopulationObjective, SearchPopulation,
-};
-use super::{
-    GenomeProblem, Minimizer, OptimReport, Population, SearchSummary, StepContext, WeightOptimizer,
-    WeightUpdate,
-};
+use super::engine::{self, EarlyStop, Engine, Limits, SearchStats};
+use super::search::{Evaluator, OneParticleObjective, ParticleSetObjective, SearchPopulation};
+use super::{GenomeProblem, OptimReport, Population, StepContext, WeightUpdate};
 use crate::error::{Error, Result};
 use crate::par::prelude::*;
 use crate::rng::{Rng, purpose, stream};
@@ -91,74 +88,127 @@ impl RunSettings {
         }
         Ok(())
     }
-}
 
-/// An optimiser configuration run by an [`Engine`]: DE, MDE, PSO, GA, or
-/// yours. Its filter step is [`PopulationOptimizer::run_step`]
-/// (call it from [`WeightOptimizer::optimize`]) and its [`Minimizer`]
-/// implementation comes from here (return `Some(self)` from
-/// [`WeightOptimizer::as_minimizer`]).
-pub trait PopulationOptimizer: WeightOptimizer {
-    /// The engine (the configuration itself for PSO and GA).
-    type Engine: Engine + Clone;
-    /// The engine for one plain minimisation.
-    fn engine(&self) -> Cow<'_, Self::Engine>;
-    /// The engine for a filter step: [`PopulationOptimizer::engine`] unless the
-    /// optimiser carries state across steps (MDE's `filter-steps` phase).
-    fn step_engine(&self) -> Cow<'_, Self::Engine> {
-        self.engine()
-    }
-    /// Scope, limits and weight update.
-    fn settings(&self) -> RunSettings;
-    /// The strategy in use at the end of one search and when it was
-    /// selected, for a [`SearchSummary`]; none by default.
-    fn strategy_report(
-        &self,
-        _extra: &<Self::Engine as Engine>::Extra,
-    ) -> (Option<String>, Option<usize>) {
-        (None, None)
-    }
-    /// Checks the whole configuration: the settings
-    /// ([`RunSettings::validate`]), the engine's own parameters
+    /// Checks a configuration run by `engine` with these settings: the
+    /// settings ([`RunSettings::validate`]), the engine's own parameters
     /// ([`Engine::validate`]) and its `NP` ([`Engine::check_np`]).
-    fn check(&self) -> Result<()> {
-        self.settings().validate()?;
-        let engine = self.engine();
+    pub fn check<E: Engine + ?Sized>(&self, engine: &E) -> Result<()> {
+        self.validate()?;
         engine.validate()?;
         engine.check_np(engine.population_size(), "np")
     }
-    /// One filter step: [`run_scoped`] with the step engine and the
-    /// settings; the engine's extras come back one per population.
-    fn run_step(
-        &self,
-        problem: &dyn GenomeProblem,
-        pop: Population<'_>,
-        ctx: StepContext,
-    ) -> Result<(OptimReport, Vec<<Self::Engine as Engine>::Extra>)> {
-        run_scoped(&*self.step_engine(), self.settings(), problem, pop, ctx)
+}
+
+/// What one engine run on a population reports: the search's
+/// [`SearchStats`] and, for DE and MDE, the strategy in use at the end.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchSummary {
+    /// The search's statistics.
+    pub stats: SearchStats,
+    /// The strategy in use at the end (DE: the strategy; MDE: the winner).
+    pub strategy: Option<String>,
+    /// When an MDE winner was chosen (generation count).
+    pub selected_at: Option<usize>,
+}
+
+/// A population method with its limits, ready to minimise one population:
+/// what [`super::minimize`] runs. An optimiser hands one out from
+/// [`WeightOptimizer::searcher`](super::WeightOptimizer::searcher) when it is a population method (DE, MDE,
+/// PSO, GA, and any [`Engine`] of yours).
+pub struct Searcher<'a> {
+    inner: Box<dyn Search + 'a>,
+    limits: Limits,
+}
+
+impl std::fmt::Debug for Searcher<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Searcher")
+            .field("np", &self.population_size())
+            .field("limits", &self.limits)
+            .finish()
     }
 }
 
-impl<T: PopulationOptimizer> Minimizer for T {
-    fn population_size(&self) -> usize {
-        self.engine().population_size()
+impl<'a> Searcher<'a> {
+    /// `engine` stopped by `limits`; it reports no strategy.
+    pub fn new<E: Engine + Clone + 'a>(engine: Cow<'a, E>, limits: Limits) -> Self {
+        Self::with_report(engine, limits, |_: &E::Extra| (None, None))
     }
-    fn check(&self) -> Result<()> {
-        self.validate()
+
+    /// `engine` stopped by `limits`; `report` names the strategy in use at
+    /// the end of a search and when it was selected (DE, MDE), from the
+    /// engine's [`Engine::Extra`].
+    pub fn with_report<E, R>(engine: Cow<'a, E>, limits: Limits, report: R) -> Self
+    where
+        E: Engine + Clone + 'a,
+        R: Fn(&E::Extra) -> (Option<String>, Option<usize>) + Sync + 'a,
+    {
+        Self {
+            inner: Box::new(Bound { engine, report }),
+            limits,
+        }
     }
-    fn limits(&self) -> Limits {
-        self.settings().limits
+
+    /// `NP` of a population.
+    pub fn population_size(&self) -> usize {
+        self.inner.population_size()
     }
-    fn search_population(
+
+    /// The configured `G_max` and early stop.
+    pub fn limits(&self) -> Limits {
+        self.limits
+    }
+
+    /// Runs the engine on `pop` (already evaluated) until `limits`; with
+    /// `trace`, pushes the best objective after each generation.
+    pub fn search(
         &self,
         pop: &mut SearchPopulation,
-        obj: &mut dyn PopulationObjective,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
         limits: Limits,
         trace: Option<&mut Vec<f64>>,
     ) -> Result<SearchSummary> {
-        let r = engine::search(&*self.engine(), pop, obj, rng, limits, trace)?;
-        let (strategy, selected_at) = self.strategy_report(&r.extra);
+        self.inner.search(pop, obj, rng, limits, trace)
+    }
+}
+
+/// The engine behind a [`Searcher`], its type erased.
+trait Search: Sync {
+    fn population_size(&self) -> usize;
+    fn search(
+        &self,
+        pop: &mut SearchPopulation,
+        obj: &mut Evaluator<'_>,
+        rng: &mut Rng,
+        limits: Limits,
+        trace: Option<&mut Vec<f64>>,
+    ) -> Result<SearchSummary>;
+}
+
+struct Bound<'a, E: Engine + Clone, R> {
+    engine: Cow<'a, E>,
+    report: R,
+}
+
+impl<E, R> Search for Bound<'_, E, R>
+where
+    E: Engine + Clone,
+    R: Fn(&E::Extra) -> (Option<String>, Option<usize>) + Sync,
+{
+    fn population_size(&self) -> usize {
+        self.engine.population_size()
+    }
+    fn search(
+        &self,
+        pop: &mut SearchPopulation,
+        obj: &mut Evaluator<'_>,
+        rng: &mut Rng,
+        limits: Limits,
+        trace: Option<&mut Vec<f64>>,
+    ) -> Result<SearchSummary> {
+        let r = engine::search(&*self.engine, pop, obj, rng, limits, trace)?;
+        let (strategy, selected_at) = (self.report)(&r.extra);
         Ok(SearchSummary {
             stats: r.stats,
             strategy,
@@ -234,10 +284,11 @@ pub fn run_scoped<S: Engine>(
                     for r in 1..np {
                         sp.randomize_row(r, &mut rng);
                     }
-                    let mut obj = OneParticleObjective {
+                    let mut one = OneParticleObjective {
                         problem,
                         particle: i,
                     };
+                    let mut obj = one.evaluator();
                     let initial = sp.evaluate_all(&mut obj);
                     let res = engine::search(engine, &mut sp, &mut obj, &mut rng, limits, None)?;
                     let b = sp.best();
@@ -263,7 +314,8 @@ pub fn run_scoped<S: Engine>(
                 problem.bounds(i, &mut lo[i * d..(i + 1) * d], &mut hi[i * d..(i + 1) * d]);
             }
             let mut sp = SearchPopulation::from_genomes(pop.genomes.to_vec(), lo, hi, &angles)?;
-            let mut obj = ParticleSetObjective { problem };
+            let mut set = ParticleSetObjective { problem };
+            let mut obj = set.evaluator();
             let initial = sp.evaluate_all(&mut obj);
             let mut rng = stream(ctx.seed, &[purpose::OPTIMISE, ctx.step]);
             let res = engine::search(engine, &mut sp, &mut obj, &mut rng, limits, None)?;
@@ -298,40 +350,29 @@ fn with_particle(e: Error, i: usize) -> Error {
 
 /// Makes a configuration that is its own [`Engine`] a filter stage:
 /// `population_optimizer!(Type, "tag", "display name")` writes its
-/// [`PopulationOptimizer`] impl (the engine is the configuration; the
-/// settings are its fields `scope`, `g_max`, `early_stop` and
-/// `weight_update`) and its `#[typetag::serde(name = "tag")]`
-/// [`WeightOptimizer`] impl (validation by
-/// [`PopulationOptimizer::check`], the filter step by
-/// [`PopulationOptimizer::run_step`], and [`super::minimize`]). PSO and GA
-/// are written this way; so is a user's population method (the macro
+/// `#[typetag::serde(name = "tag")]` [`WeightOptimizer`](super::WeightOptimizer) impl, with the
+/// settings taken from its fields `scope`, `g_max`, `early_stop` and
+/// `weight_update`: validation by [`RunSettings::check`], the filter step
+/// by [`run_scoped`], and a [`Searcher`] for [`super::minimize`]. PSO and
+/// GA are written this way; so is a user's population method (the macro
 /// needs `typetag` and `serde` in scope, as `metapf::optim::prelude::*`
 /// brings them).
 #[macro_export]
 macro_rules! population_optimizer {
     ($ty:ty, $tag:literal, $name:literal) => {
-        impl $crate::optim::PopulationOptimizer for $ty {
-            type Engine = Self;
-            fn engine(&self) -> ::std::borrow::Cow<'_, Self> {
-                ::std::borrow::Cow::Borrowed(self)
-            }
-            fn settings(&self) -> $crate::optim::RunSettings {
-                $crate::optim::RunSettings::new(
-                    self.scope,
-                    self.g_max,
-                    self.early_stop,
-                    self.weight_update,
-                )
-            }
-        }
-
         #[typetag::serde(name = $tag)]
         impl $crate::optim::WeightOptimizer for $ty {
             fn name(&self) -> ::std::string::String {
                 $name.into()
             }
             fn validate(&self) -> $crate::Result<()> {
-                $crate::optim::PopulationOptimizer::check(self)
+                $crate::optim::RunSettings::new(
+                    self.scope,
+                    self.g_max,
+                    self.early_stop,
+                    self.weight_update,
+                )
+                .check(self)
             }
             fn optimize(
                 &mut self,
@@ -339,10 +380,25 @@ macro_rules! population_optimizer {
                 pop: $crate::optim::Population<'_>,
                 ctx: $crate::optim::StepContext,
             ) -> $crate::Result<$crate::optim::OptimReport> {
-                Ok($crate::optim::PopulationOptimizer::run_step(self, problem, pop, ctx)?.0)
+                let settings = $crate::optim::RunSettings::new(
+                    self.scope,
+                    self.g_max,
+                    self.early_stop,
+                    self.weight_update,
+                );
+                Ok($crate::optim::scope::run_scoped(&*self, settings, problem, pop, ctx)?.0)
             }
-            fn as_minimizer(&self) -> ::std::option::Option<&dyn $crate::optim::Minimizer> {
-                Some(self)
+            fn searcher(&self) -> ::std::option::Option<$crate::optim::Searcher<'_>> {
+                let settings = $crate::optim::RunSettings::new(
+                    self.scope,
+                    self.g_max,
+                    self.early_stop,
+                    self.weight_update,
+                );
+                Some($crate::optim::Searcher::new(
+                    ::std::borrow::Cow::Borrowed(self),
+                    settings.limits,
+                ))
             }
         }
     };

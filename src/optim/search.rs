@@ -1,6 +1,6 @@
 //! What every population-based engine (DE, PSO, GA) works on: a
 //! [`SearchPopulation`] of `NP` genomes with their objective values and
-//! search box, a [`PopulationObjective`] that evaluates them, and the
+//! search box, an [`Evaluator`] that evaluates them, and the
 //! bound handling shared by the engines (eq. 16 repair of every gene: an
 //! angle gene is repaired relative to its box centre and wrapped when
 //! stored; [`clamp_gene`] for the engines that clamp).
@@ -164,7 +164,7 @@ impl SearchPopulation {
     }
 
     /// Evaluates every row; returns the number of evaluations (`NP`).
-    pub fn evaluate_all<O: PopulationObjective + ?Sized>(&mut self, obj: &mut O) -> usize {
+    pub fn evaluate_all(&mut self, obj: &mut Evaluator<'_>) -> usize {
         obj.evaluate_rows(&self.genomes, self.d, &mut self.fitness);
         sanitize(&mut self.fitness);
         self.np
@@ -209,25 +209,62 @@ pub fn sanitize(f: &mut [f64]) {
     }
 }
 
-/// Evaluates genomes of a population; row `r`'s genome is evaluated in row
-/// `r`'s context (in a particle set, particle `r`'s map or state).
+/// What an engine evaluates genomes with: row `r`'s genome is evaluated in
+/// row `r`'s context (in a particle set, particle `r`'s map or state).
 ///
-/// Any `FnMut(row, genome) -> objective` closure is one; the filter's
-/// particle-set adapter evaluates a whole generation in parallel.
-pub trait PopulationObjective {
+/// [`Evaluator::new`] makes one from any `FnMut(row, genome) -> objective`
+/// closure; the filter stage makes its own, which evaluates a whole
+/// generation at once (in parallel over a particle set, or with what
+/// depends only on the particle gathered once, see
+/// [`crate::optim::GenomeProblem::objectives`]).
+pub struct Evaluator<'a> {
+    inner: &'a mut (dyn Evaluate + 'a),
+}
+
+impl std::fmt::Debug for Evaluator<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Evaluator")
+    }
+}
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator that calls `f(row, genome)` for every genome.
+    pub fn new<F: FnMut(usize, &[f64]) -> f64>(f: &'a mut F) -> Self {
+        Self { inner: f }
+    }
+
+    fn of(inner: &'a mut (dyn Evaluate + 'a)) -> Self {
+        Self { inner }
+    }
+
     /// Objective of `genome` in the context of row `row`.
-    fn evaluate(&mut self, row: usize, genome: &[f64]) -> f64;
-    /// Evaluates every row of `genomes` (`out.len()` rows of `d`) into `out`.
-    fn evaluate_rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
+    #[inline]
+    pub fn evaluate(&mut self, row: usize, genome: &[f64]) -> f64 {
+        self.inner.one(row, genome)
+    }
+
+    /// Evaluates every row of `genomes` (`out.len()` rows of `d`, row `r`
+    /// in row `r`'s context) into `out`.
+    #[inline]
+    pub fn evaluate_rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
+        self.inner.rows(genomes, d, out)
+    }
+}
+
+/// The evaluators behind [`Evaluator`] (private: a user makes one from a
+/// closure).
+trait Evaluate {
+    fn one(&mut self, row: usize, genome: &[f64]) -> f64;
+    fn rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
         for (r, (g, o)) in genomes.chunks_exact(d).zip(out.iter_mut()).enumerate() {
-            *o = self.evaluate(r, g);
+            *o = self.one(r, g);
         }
     }
 }
 
-impl<F: FnMut(usize, &[f64]) -> f64> PopulationObjective for F {
+impl<F: FnMut(usize, &[f64]) -> f64> Evaluate for F {
     #[inline]
-    fn evaluate(&mut self, row: usize, genome: &[f64]) -> f64 {
+    fn one(&mut self, row: usize, genome: &[f64]) -> f64 {
         self(row, genome)
     }
 }
@@ -240,12 +277,18 @@ pub(crate) struct ParticleSetObjective<'a> {
     pub(crate) problem: &'a dyn crate::optim::GenomeProblem,
 }
 
-impl PopulationObjective for ParticleSetObjective<'_> {
+impl ParticleSetObjective<'_> {
+    pub(crate) fn evaluator(&mut self) -> Evaluator<'_> {
+        Evaluator::of(self)
+    }
+}
+
+impl Evaluate for ParticleSetObjective<'_> {
     #[inline]
-    fn evaluate(&mut self, row: usize, genome: &[f64]) -> f64 {
+    fn one(&mut self, row: usize, genome: &[f64]) -> f64 {
         self.problem.objective(row, genome)
     }
-    fn evaluate_rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
+    fn rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
         let p = self.problem;
         out.par_iter_mut()
             .zip(genomes.par_chunks_exact(d))
@@ -262,13 +305,19 @@ pub(crate) struct OneParticleObjective<'a> {
     pub(crate) particle: usize,
 }
 
-impl PopulationObjective for OneParticleObjective<'_> {
+impl OneParticleObjective<'_> {
+    pub(crate) fn evaluator(&mut self) -> Evaluator<'_> {
+        Evaluator::of(self)
+    }
+}
+
+impl Evaluate for OneParticleObjective<'_> {
     #[inline]
-    fn evaluate(&mut self, _row: usize, genome: &[f64]) -> f64 {
+    fn one(&mut self, _row: usize, genome: &[f64]) -> f64 {
         self.problem.objective(self.particle, genome)
     }
     #[inline]
-    fn evaluate_rows(&mut self, genomes: &[f64], _d: usize, out: &mut [f64]) {
+    fn rows(&mut self, genomes: &[f64], _d: usize, out: &mut [f64]) {
         self.problem.objectives(self.particle, genomes, out);
     }
 }

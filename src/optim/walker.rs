@@ -10,10 +10,14 @@
 //! **A population method** (like DE, PSO, GA) is an
 //! [`Engine`](super::engine::Engine): how one generation `G → G+1` changes
 //! a [`SearchPopulation`](super::SearchPopulation) (genomes, their
-//! objective values, each row's box). Its configuration names the engine
-//! and its [`RunSettings`](super::RunSettings) in a
-//! [`PopulationOptimizer`](super::PopulationOptimizer) impl, and its
-//! `WeightOptimizer` impl is three lines. It then also gets both
+//! objective values, each row's box). A configuration that is its own
+//! engine and has the fields `scope`, `g_max`, `early_stop` and
+//! `weight_update` gets its `WeightOptimizer` impl from one line,
+//! [`population_optimizer!`](crate::population_optimizer) (a configuration
+//! that builds a separate engine, as DE does, writes the same three
+//! methods by hand: [`RunSettings::check`](super::RunSettings::check),
+//! [`run_scoped`](super::run_scoped) and a
+//! [`Searcher`](super::Searcher)). It then also gets both
 //! population scopes ([`Scope`](super::Scope): one population per
 //! particle, or the particle set as the population), the initialisation of
 //! eq. 9 inside each particle's box, `G_max`, the evaluation budget and
@@ -34,13 +38,14 @@
 //!     jitter: f64,
 //!     np: usize,
 //!     g_max: usize,
+//!     early_stop: Option<EarlyStop>,
 //!     scope: Scope,
 //!     weight_update: WeightUpdate,
 //! }
 //!
 //! impl Default for Jump {
 //!     fn default() -> Self {
-//!         Jump { jitter: 0.05, np: 10, g_max: 50, scope: Scope::PerParticle, weight_update: WeightUpdate::Fitness }
+//!         Jump { jitter: 0.05, np: 10, g_max: 50, early_stop: None, scope: Scope::PerParticle, weight_update: WeightUpdate::Fitness }
 //!     }
 //! }
 //!
@@ -53,7 +58,7 @@
 //!     fn start(&self, pop: &SearchPopulation) -> Result<Vec<f64>> {
 //!         Ok(vec![0.0; pop.d])
 //!     }
-//!     fn step<O: PopulationObjective + ?Sized>(&self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut O, rng: &mut Rng) -> Generation {
+//!     fn step(&self, u: &mut Vec<f64>, pop: &mut SearchPopulation, obj: &mut Evaluator<'_>, rng: &mut Rng) -> Generation {
 //!         let best = pop.best();
 //!         for i in 0..pop.np {
 //!             let (lo, hi) = pop.bounds(i);
@@ -73,28 +78,7 @@
 //!     fn finish(&self, _: Vec<f64>, _: &SearchStats) {}
 //! }
 //!
-//! impl PopulationOptimizer for Jump {
-//!     type Engine = Self;
-//!     fn engine(&self) -> std::borrow::Cow<'_, Self> {
-//!         std::borrow::Cow::Borrowed(self)
-//!     }
-//!     fn settings(&self) -> RunSettings {
-//!         RunSettings::new(self.scope, self.g_max, None, self.weight_update)
-//!     }
-//! }
-//!
-//! #[typetag::serde(name = "doc-jump")]
-//! impl WeightOptimizer for Jump {
-//!     fn name(&self) -> String { "jump".into() }
-//!     fn validate(&self) -> Result<()> {
-//!         self.settings().validate()?;
-//!         self.check_np(self.np, "np")
-//!     }
-//!     fn optimize(&mut self, p: &dyn GenomeProblem, pop: Population<'_>, ctx: StepContext) -> Result<OptimReport> {
-//!         Ok(self.run_step(p, pop, ctx)?.0)
-//!     }
-//!     fn as_minimizer(&self) -> Option<&dyn Minimizer> { Some(self) }
-//! }
+//! metapf::population_optimizer!(Jump, "doc-jump", "jump");
 //!
 //! // a plain function ...
 //! let m = minimize(&Jump::default(), &Sphere, &[(-5.0, 5.0); 3], 1, 1000)?;

@@ -45,11 +45,11 @@ impl Engine for OnePlusLambda {
     fn start(&self, _: &SearchPopulation) -> Result<f64> {
         Ok(self.sigma)
     }
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         sigma: &mut f64,
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation {
         let p = pop.best();

@@ -16,7 +16,7 @@ use super::strategy::{Builtin, MutationContext};
 use crate::error::{Error, Result};
 use crate::optim::engine::{Engine, Generation, SearchStats};
 use crate::optim::search::{
-    PopulationObjective, SearchPopulation, below, repair_gene, repair_keeps, sanitize,
+    Evaluator, SearchPopulation, below, repair_gene, repair_keeps, sanitize,
 };
 use crate::rng::Rng;
 use rand::RngExt;
@@ -55,7 +55,7 @@ struct EntryMeta {
 /// ```
 /// use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
 /// use metapf::optim::engine::search;
-/// use metapf::optim::{Limits, SearchPopulation};
+/// use metapf::optim::{Evaluator, Limits, SearchPopulation};
 /// use metapf::optim::de::strategy::Rand1;
 /// use metapf::rng::stream;
 ///
@@ -63,9 +63,9 @@ struct EntryMeta {
 /// let mut rng = stream(1, &[0]);
 /// let mut pop = SearchPopulation::uniform(&[-5.0; 3], &[5.0; 3], 20, &[false; 3], &mut rng)?;
 /// let mut sphere = |_: usize, x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
-/// pop.evaluate_all(&mut sphere);
+/// pop.evaluate_all(&mut Evaluator::new(&mut sphere));
 /// let limits = Limits { g_max: 300, max_evaluations: None, early_stop: None };
-/// let r = search(&de, &mut pop, &mut sphere, &mut rng, limits, None)?;
+/// let r = search(&de, &mut pop, &mut Evaluator::new(&mut sphere), &mut rng, limits, None)?;
 /// assert_eq!(r.stats.generations, 300);
 /// assert!(pop.fitness[pop.best()] < 1e-8);
 /// # Ok::<(), metapf::Error>(())
@@ -240,11 +240,11 @@ impl DeEngine {
     ///
     /// # Panics
     /// When `pop` does not have the `NP` and `D` that `st` was started with.
-    pub fn generation<O: PopulationObjective + ?Sized>(
+    pub fn generation(
         &self,
         st: &mut DeState,
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> (usize, usize) {
         assert!(
@@ -309,11 +309,11 @@ impl DeEngine {
     /// `d == st.d`, passed so that an inlined call with a constant
     /// specialises the loops.
     #[inline(always)]
-    fn make_trials<O: PopulationObjective + ?Sized>(
+    fn make_trials(
         &self,
         st: &mut DeState,
         pop: &SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
         fixed: Option<usize>,
         d: usize,
@@ -488,11 +488,11 @@ impl Engine for DeEngine {
     /// [`DeEngine::generation`], then, with the exact exit on, the
     /// fixed-point test (the exact exit, see [`DeEngine`]).
     #[inline]
-    fn step<O: PopulationObjective + ?Sized>(
+    fn step(
         &self,
         st: &mut DeState,
         pop: &mut SearchPopulation,
-        obj: &mut O,
+        obj: &mut Evaluator<'_>,
         rng: &mut Rng,
     ) -> Generation {
         let evaluations = self.generation(st, pop, obj, rng).1;

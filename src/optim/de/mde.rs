@@ -6,9 +6,9 @@ use super::{DeEngine, StrategyEntry};
 use crate::error::Result;
 use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
-use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::scope::{RunSettings, Scope, Searcher, run_scoped};
 use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
+    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -164,17 +164,18 @@ fn majority_winner(records: &[StrategyUsage], n: usize) -> Option<(usize, Option
     Some((w, at))
 }
 
-/// As a plain minimiser there are no filter steps: the selection phase
-/// counts generations whatever `phase_unit` says.
-impl PopulationOptimizer for MdeConfig {
-    type Engine = DeEngine;
-    fn engine(&self) -> Cow<'_, DeEngine> {
-        Cow::Owned(self.de_engine(self.generation_plan()))
+impl MdeConfig {
+    /// The engine for one plain minimisation. As a plain minimiser there
+    /// are no filter steps: the selection phase counts generations whatever
+    /// `phase_unit` says.
+    pub fn engine(&self) -> DeEngine {
+        self.de_engine(self.generation_plan())
     }
-    /// Unit `filter-steps`: every strategy in play until the run's winner is
-    /// locked, then the winner alone.
-    fn step_engine(&self) -> Cow<'_, DeEngine> {
-        Cow::Owned(self.de_engine(match self.phase_unit {
+
+    /// The engine for a filter step. Unit `filter-steps`: every strategy in
+    /// play until the run's winner is locked, then the winner alone.
+    fn step_engine(&self) -> DeEngine {
+        self.de_engine(match self.phase_unit {
             PhaseUnit::Generations => self.generation_plan(),
             PhaseUnit::FilterSteps => {
                 match self.state.accumulated.as_ref().and_then(|a| a.winner) {
@@ -182,14 +183,12 @@ impl PopulationOptimizer for MdeConfig {
                     None => StrategyPlan::Uniform,
                 }
             }
-        }))
+        })
     }
-    fn settings(&self) -> RunSettings {
+
+    /// Scope, limits and weight update.
+    pub fn settings(&self) -> RunSettings {
         RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
-    }
-    fn strategy_report(&self, usage: &StrategyUsage) -> (Option<String>, Option<usize>) {
-        let name = |w: usize| self.strategies[w].strategy.name();
-        (usage.winner.map(name), usage.selected_at)
     }
 }
 
@@ -220,7 +219,8 @@ impl WeightOptimizer for MdeConfig {
         ctx: StepContext,
     ) -> Result<OptimReport> {
         let n = self.strategies.len();
-        let (mut report, usages) = self.run_step(problem, pop, ctx)?;
+        let (mut report, usages) =
+            run_scoped(&self.step_engine(), self.settings(), problem, pop, ctx)?;
         let names = self.names();
         let accumulated = match self.phase_unit {
             PhaseUnit::Generations => {
@@ -264,7 +264,14 @@ impl WeightOptimizer for MdeConfig {
         Ok(report)
     }
 
-    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
-        Some(self)
+    fn searcher(&self) -> Option<Searcher<'_>> {
+        let names = self.names();
+        Some(Searcher::with_report(
+            Cow::<DeEngine>::Owned(self.engine()),
+            self.settings().limits,
+            move |usage: &StrategyUsage| {
+                (usage.winner.map(|w| names[w].clone()), usage.selected_at)
+            },
+        ))
     }
 }

@@ -28,9 +28,9 @@ pub use selection::{PhaseUnit, SelectionScore, StrategyPlan, StrategyUsage};
 use crate::error::{Error, Result};
 use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
-use crate::optim::scope::{PopulationOptimizer, RunSettings, Scope};
+use crate::optim::scope::{RunSettings, Scope, Searcher, run_scoped};
 use crate::optim::{
-    GenomeProblem, Minimizer, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
+    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
 };
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -167,19 +167,16 @@ impl DeConfig {
     }
 }
 
-impl PopulationOptimizer for DeConfig {
-    type Engine = DeEngine;
-    fn engine(&self) -> Cow<'_, DeEngine> {
-        Cow::Owned(
-            DeEngine::unchecked(self.entries(), self.np, StrategyPlan::Fixed(0))
-                .with_exact_exit(self.exact_exit),
-        )
+impl DeConfig {
+    /// The engine: an MDE engine with this one entry.
+    pub fn engine(&self) -> DeEngine {
+        DeEngine::unchecked(self.entries(), self.np, StrategyPlan::Fixed(0))
+            .with_exact_exit(self.exact_exit)
     }
-    fn settings(&self) -> RunSettings {
+
+    /// Scope, limits and weight update.
+    pub fn settings(&self) -> RunSettings {
         RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
-    }
-    fn strategy_report(&self, _: &StrategyUsage) -> (Option<String>, Option<usize>) {
-        (Some(self.strategy.name()), None)
     }
 }
 
@@ -199,11 +196,16 @@ impl WeightOptimizer for DeConfig {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        let (mut report, _) = self.run_step(problem, pop, ctx)?;
+        let (mut report, _) = run_scoped(&self.engine(), self.settings(), problem, pop, ctx)?;
         report.strategy = Some(self.strategy.name());
         Ok(report)
     }
-    fn as_minimizer(&self) -> Option<&dyn Minimizer> {
-        Some(self)
+    fn searcher(&self) -> Option<Searcher<'_>> {
+        let name = self.strategy.name();
+        Some(Searcher::with_report(
+            Cow::<DeEngine>::Owned(self.engine()),
+            self.settings().limits,
+            move |_: &StrategyUsage| (Some(name.clone()), None),
+        ))
     }
 }
