@@ -36,8 +36,6 @@ struct HillClimb {
     steps: usize,
     /// Step standard deviation as a fraction of the box width.
     step_size: f64,
-    /// How weights are set afterwards.
-    weight_update: WeightUpdate,
 }
 
 impl Default for HillClimb {
@@ -45,7 +43,6 @@ impl Default for HillClimb {
         Self {
             steps: 20,
             step_size: 0.05,
-            weight_update: WeightUpdate::Fitness,
         }
     }
 }
@@ -75,7 +72,7 @@ impl WeightOptimizer for HillClimb {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        per_particle(problem, pop, ctx, self.weight_update, |w| {
+        per_particle(problem, pop, ctx, |w| {
             for _ in 0..self.steps {
                 let f = w.propose(|_, x, width, rng| {
                     x + self.step_size * width * rng.sample::<f64, _>(StandardNormal)

@@ -537,7 +537,7 @@ impl WeightOptimizer for Nudge {
             }
             *fin_i = best;
         }
-        metapf::optim::WeightUpdate::Fitness.apply(&mut { pop }, &fin);
+        pop.objectives.copy_from_slice(&fin);
         Ok(OptimReport {
             generations: 1,
             evaluations: 5 * p.len(),
@@ -747,6 +747,10 @@ impl WeightOptimizer for BoxProbe {
     }
     fn validate(&self) -> Result<()> {
         Ok(())
+    }
+    /// It moves nothing: the identity, whose weights the stage keeps.
+    fn leaves_target_invariant(&self) -> bool {
+        true
     }
     fn optimize(
         &mut self,

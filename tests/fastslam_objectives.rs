@@ -34,6 +34,10 @@ impl WeightOptimizer for CheckObjectives {
     fn validate(&self) -> metapf::Result<()> {
         Ok(())
     }
+    /// It moves nothing: the identity, whose weights the stage keeps.
+    fn leaves_target_invariant(&self) -> bool {
+        true
+    }
     fn optimize(
         &mut self,
         problem: &dyn GenomeProblem,

@@ -15,7 +15,7 @@ use metapf::optim::demc::{DeMcConfig, Epsilon};
 use metapf::optim::ga::{Crossover, GaConfig};
 use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
-    EarlyStop, Param, Scope, WeightOptimizer, WeightUpdate, minimize, objective::Rastrigin, presets,
+    EarlyStop, Param, Scope, WeightOptimizer, minimize, objective::Rastrigin, presets,
 };
 use optim_common::{Bowls, WithPrior, run_once};
 
@@ -28,7 +28,6 @@ fn de_fastslam_preset_is_the_papers() {
     assert_eq!((de.np, de.g_max), (10, 1000));
     assert_eq!(de.early_stop, None);
     assert_eq!(de.scope, Scope::PerParticle);
-    assert_eq!(de.weight_update, WeightUpdate::Fitness);
 }
 
 #[test]
@@ -49,7 +48,6 @@ fn mde_fastslam2_preset_is_the_papers() {
     assert_eq!(m.phase_unit, PhaseUnit::Generations);
     assert_eq!(m.score, SelectionScore::Improvement);
     assert_eq!(m.scope, Scope::PerParticle);
-    assert_eq!(m.weight_update, WeightUpdate::Fitness);
     // the struct defaults are the presets, so a config saying only `type` gets them
     let bare = from_toml_str("type = \"mde\"").unwrap();
     assert_eq!(
@@ -116,7 +114,6 @@ fn zoo() -> Vec<Box<dyn WeightOptimizer>> {
             } else {
                 Scope::ParticleSet
             },
-            weight_update: WeightUpdate::Keep,
             exact_exit: k % 3 != 0,
         }));
     }
@@ -172,7 +169,6 @@ fn zoo() -> Vec<Box<dyn WeightOptimizer>> {
         sweeps: 3,
         gamma: Some(0.9),
         epsilon: Epsilon::Absolute(1e-3),
-        weight_update: WeightUpdate::Keep,
     }));
     zoo.push(Box::new(DeMcConfig::default()));
     zoo.push(presets::by_name("none").unwrap());

@@ -88,7 +88,7 @@ impl WeightOptimizer for Dishonest {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
-        let mut r = per_particle(p, pop, ctx, WeightUpdate::Fitness, |_| {})?;
+        let mut r = per_particle(p, pop, ctx, |_| {})?;
         r.evaluations += 1;
         Ok(r)
     }

@@ -627,14 +627,12 @@ fn np_too_small_for_a_strategy_is_an_error_not_a_panic() {
     de.scope = metapf::optim::Scope::ParticleSet;
     let problem = Bowls::new(3, 2, 42);
     let mut g = problem.starts.clone();
-    let base = vec![0.0; 3];
-    let mut lw = vec![0.0; 3];
+    let mut objectives = vec![0.0; 3];
     let r = de.optimize(
         &problem,
         metapf::optim::Population {
             genomes: &mut g,
-            base_log_weights: &base,
-            log_weights: &mut lw,
+            objectives: &mut objectives,
         },
         metapf::optim::StepContext { seed: 0, step: 0 },
     );

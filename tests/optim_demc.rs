@@ -6,7 +6,7 @@ mod optim_common;
 
 use metapf::Error;
 use metapf::optim::demc::{DeMcConfig, Epsilon};
-use metapf::optim::{GenomeProblem, WeightOptimizer, WeightUpdate};
+use metapf::optim::{GenomeProblem, WeightOptimizer};
 use metapf::rng::stream;
 use optim_common::{Bowls, run_once};
 use rand_distr::{Distribution, Normal};
@@ -119,7 +119,6 @@ fn sweeps_converge_to_prior_times_likelihood() {
     let mut demc = DeMcConfig {
         sweeps: 40,
         epsilon: Epsilon::Absolute(1e-3),
-        weight_update: WeightUpdate::Keep,
         gamma: None,
     };
     let out = run_once(&mut demc, &problem, &start, 6, 0);
@@ -134,14 +133,12 @@ fn sweeps_converge_to_prior_times_likelihood() {
 fn a_problem_without_prior_is_a_clear_error() {
     let problem = Bowls::new(5, 2, 7);
     let mut genomes = problem.starts.clone();
-    let base = vec![0.0; 5];
-    let mut lw = vec![0.0; 5];
+    let mut objectives = vec![0.0; 5];
     let r = DeMcConfig::default().optimize(
         &problem,
         metapf::optim::Population {
             genomes: &mut genomes,
-            base_log_weights: &base,
-            log_weights: &mut lw,
+            objectives: &mut objectives,
         },
         metapf::optim::StepContext { seed: 0, step: 0 },
     );

@@ -83,7 +83,7 @@ macro_rules! optimiser {
 
         impl $t {
             fn settings(&self) -> RunSettings {
-                RunSettings::new(Scope::PerParticle, self.g_max, None, WeightUpdate::Fitness)
+                RunSettings::new(Scope::PerParticle, self.g_max, None)
             }
         }
 

@@ -14,7 +14,7 @@ use metapf::optim::{
     GenomeProblem, Scope, WeightOptimizer, WeightUpdate, minimize, objective::Sphere, presets,
 };
 use metapf::rng::stream;
-use optim_common::{Bowls, Outcome, run_once};
+use optim_common::{Bowls, Outcome, run_once, run_once_with};
 
 fn small(mut o: Box<dyn WeightOptimizer>) -> Box<dyn WeightOptimizer> {
     // shorten the paper's G_max = 1000 for test time; keep everything else
@@ -193,10 +193,9 @@ fn weight_update_rules() {
     for rule in [WeightUpdate::Fitness, WeightUpdate::Keep] {
         let mut de = DeConfig {
             g_max: 30,
-            weight_update: rule,
             ..presets::de_fastslam()
         };
-        let out = run_once(&mut de, &problem, &start, 5, 0);
+        let out = run_once_with(&mut de, Some(rule), &problem, &start, 5, 0);
         for i in 0..10 {
             let f = problem.objective(i, &out.genomes[i * d..(i + 1) * d]);
             let expect = match rule {
@@ -306,4 +305,123 @@ fn a_bad_optimizer_config_fails_the_filter_build() {
         .optimizer(Box::new(bad))
         .build();
     assert!(matches!(r, Err(metapf::Error::InvalidConfig { field, .. }) if field == "np"));
+}
+
+/// The weight rule belongs to the stage: with `keep` the DE filter's weights
+/// after a step are, bit for bit, the plain filter's (the same proposal
+/// streams; the optimiser draws from streams of its own), while its
+/// particles moved; with `fitness` they differ.
+#[test]
+fn the_stage_sets_the_weights_by_its_rule() {
+    let ys = [0.5, 1.0, -2.0];
+    let de = || {
+        Box::new(DeConfig {
+            g_max: 20,
+            ..presets::de_fastslam()
+        }) as Box<dyn WeightOptimizer>
+    };
+    let one_step = |opt: Option<Box<dyn WeightOptimizer>>, rule: Option<WeightUpdate>| {
+        let mut b = FilterBuilder::new(Ungm::default()).particles(40).seed(9);
+        if let Some(o) = opt {
+            b = b.optimizer(o);
+        }
+        if let Some(r) = rule {
+            b = b.weight_update(r);
+        }
+        let mut pf = b.build().unwrap();
+        pf.step(&ys[0]).unwrap();
+        let p = pf.particles().unwrap();
+        (p.states().to_vec(), p.log_weights().to_vec())
+    };
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (plain_x, plain_w) = one_step(None, None);
+    let (kept_x, kept_w) = one_step(Some(de()), Some(WeightUpdate::Keep));
+    let (fit_x, fit_w) = one_step(Some(de()), None);
+    assert_eq!(
+        bits(&kept_w),
+        bits(&plain_w),
+        "keep: the proposal's weights"
+    );
+    assert_ne!(bits(&kept_x), bits(&plain_x), "DE moved the particles");
+    assert_eq!(
+        bits(&kept_x),
+        bits(&fit_x),
+        "the rule does not change the move"
+    );
+    assert_ne!(
+        bits(&fit_w),
+        bits(&plain_w),
+        "fitness: weights from the moved particles"
+    );
+}
+
+/// A move that leaves the target invariant declares it; the stage then keeps
+/// the weights by default and refuses `fitness`, naming the field, in both
+/// filters.
+#[test]
+fn an_invariant_move_refuses_the_fitness_rule() {
+    let demc: Box<dyn WeightOptimizer> = Box::new(DeMcConfig::default());
+    assert!(demc.leaves_target_invariant());
+    assert!(
+        !presets::by_name("de-fastslam")
+            .unwrap()
+            .leaves_target_invariant()
+    );
+    assert_eq!(
+        WeightUpdate::for_stage(None, demc.as_ref()).unwrap(),
+        WeightUpdate::Keep
+    );
+    let e = FilterBuilder::new(Ungm::default())
+        .optimizer(demc.clone())
+        .weight_update(WeightUpdate::Fitness)
+        .build()
+        .err()
+        .expect("refused");
+    match e {
+        metapf::Error::InvalidConfig { field, reason } => {
+            assert_eq!(field, "weight_update");
+            assert!(reason.contains("invariant"), "{reason}");
+        }
+        other => panic!("{other}"),
+    }
+    let slam = metapf::slam::config::SlamConfig {
+        optimizer: Some(demc),
+        weight_update: Some(WeightUpdate::Fitness),
+        ..Default::default()
+    };
+    let e = slam.validate().unwrap_err();
+    assert!(
+        matches!(e, metapf::Error::InvalidConfig { ref field, .. } if field == "weight_update"),
+        "{e}"
+    );
+}
+
+/// `weight_update` in an optimiser table is refused with a pointer to where
+/// the setting lives now.
+#[test]
+fn weight_update_in_an_optimiser_table_says_where_it_moved() {
+    let e = metapf::optim::config::from_toml_str("type = \"de\"\nweight_update = \"keep\"")
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("weight_update") && text.contains("filter stage"),
+        "{text}"
+    );
+}
+
+/// An optimiser that moves particles but reports no objective is an error
+/// under the `fitness` rule, naming the slot and the particle.
+#[test]
+fn a_missing_objective_is_an_error_not_a_weight() {
+    let mut lw = vec![0.0; 3];
+    let before = lw.clone();
+    let e = WeightUpdate::Fitness
+        .apply(&mut lw, &[0.0; 3], &[1.0, f64::NAN, 2.0])
+        .unwrap_err();
+    assert!(e.to_string().contains("particle 1"), "{e}");
+    assert_eq!(lw, before, "the weights are untouched");
+    WeightUpdate::Keep
+        .apply(&mut lw, &[0.0; 3], &[f64::NAN; 3])
+        .unwrap();
+    assert_eq!(lw, before);
 }

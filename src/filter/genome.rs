@@ -3,7 +3,9 @@
 
 use crate::error::Result;
 use crate::model::{GenomeModel, StateModel};
-use crate::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
+use crate::optim::{
+    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
+};
 use crate::particles::ParticleSet;
 
 /// Type-erased access to a model's genome (fn pointers are `Copy`).
@@ -28,6 +30,10 @@ pub(super) struct GenomeStage<M: StateModel> {
     /// Half-width of the search box in population standard deviations
     /// (`FilterBuilder::box_sigmas`).
     pub(super) box_sigmas: f64,
+    /// How the weights are set after the optimiser
+    /// (`FilterBuilder::weight_update`, resolved by
+    /// [`WeightUpdate::for_stage`]).
+    pub(super) rule: WeightUpdate,
 }
 
 impl<M: StateModel> GenomeStage<M> {
@@ -45,11 +51,13 @@ impl<M: StateModel> GenomeStage<M> {
             optimizer,
             ops,
             box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
+            rule: WeightUpdate::Fitness,
         }
     }
 
-    /// Runs the optimiser on the proposed particles and writes the moved
-    /// genomes back into the states. `prev` are the particles' parents
+    /// Runs the optimiser on the proposed particles, writes the moved
+    /// genomes back into the states and sets the weights by the stage's
+    /// rule. `prev` are the particles' parents
     /// (`None` at the first step), for the problem's log prior.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn run(
@@ -74,6 +82,7 @@ impl<M: StateModel> GenomeStage<M> {
             .map(|s| self.box_sigmas * s.max(1e-9))
             .collect();
         let (states, lw) = set.parts_mut();
+        let mut objectives = vec![f64::NAN; n];
         let report = {
             let problem = Problem {
                 ops,
@@ -88,8 +97,7 @@ impl<M: StateModel> GenomeStage<M> {
             };
             let pop = Population {
                 genomes: &mut genomes,
-                base_log_weights: base,
-                log_weights: lw,
+                objectives: &mut objectives,
             };
             self.optimizer.optimize(
                 &problem,
@@ -100,6 +108,7 @@ impl<M: StateModel> GenomeStage<M> {
                 },
             )?
         };
+        self.rule.apply(lw, base, &objectives)?;
         for (x, g) in states.iter_mut().zip(genomes.chunks(d)) {
             (ops.set)(model, x, g);
         }

@@ -16,7 +16,7 @@ pub use settings::FilterSettings;
 use crate::error::{Error, Result};
 use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
 use crate::observe::Observers;
-use crate::optim::WeightOptimizer;
+use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
 use crate::rng::{derive_key, purpose, stream};
@@ -103,6 +103,14 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
         self
     }
 
+    /// How the optimiser stage sets the weights
+    /// ([`FilterSettings::weight_update`]); by default the optimiser's own
+    /// default (`fitness` after a search, `keep` after DE-MC).
+    pub fn weight_update(mut self, rule: WeightUpdate) -> Self {
+        self.settings.weight_update = Some(rule);
+        self
+    }
+
     /// Validates and builds the filter ([`FilterSettings::validate`]).
     pub fn build(self) -> Result<ParticleFilter<M, P>> {
         self.settings.validate()?;
@@ -113,11 +121,14 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
             resampler,
             box_sigmas,
             optimizer,
+            weight_update,
         } = self.settings;
         let stage = match (optimizer, self.stage) {
             (Some(o), Some(make)) => {
+                let rule = WeightUpdate::for_stage(weight_update, o.as_ref())?;
                 let mut stage = make(o);
                 stage.box_sigmas = box_sigmas;
+                stage.rule = rule;
                 Some(stage)
             }
             (None, _) => None,

@@ -4,12 +4,12 @@
 //! with their one validation.
 
 use crate::error::{Error, Result};
-use crate::optim::WeightOptimizer;
+use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::resample::ResamplerKind;
 
 /// What every particle filter of this crate is set up with: the particle
 /// count, the seed of its random streams, when and how it resamples, and
-/// the optimiser stage with its search box.
+/// the optimiser stage with its search box and its weight rule.
 ///
 /// ```
 /// use metapf::filter::FilterSettings;
@@ -32,6 +32,10 @@ pub struct FilterSettings {
     pub box_sigmas: f64,
     /// The optimiser stage; `None` is the plain filter.
     pub optimizer: Option<Box<dyn WeightOptimizer>>,
+    /// How the stage sets the weights after the optimiser; `None` is the
+    /// optimiser's default (`fitness` after a search, `keep` after a move
+    /// that leaves the target invariant, see [`WeightUpdate::for_stage`]).
+    pub weight_update: Option<WeightUpdate>,
 }
 
 impl FilterSettings {
@@ -46,6 +50,7 @@ impl FilterSettings {
             resampler: ResamplerKind::Systematic,
             box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
             optimizer: None,
+            weight_update: None,
         }
     }
 
@@ -56,6 +61,7 @@ impl FilterSettings {
             self.ess_threshold,
             self.box_sigmas,
             self.optimizer.as_deref(),
+            self.weight_update,
         )
     }
 }
@@ -68,6 +74,7 @@ pub(crate) fn validate(
     ess_threshold: f64,
     box_sigmas: f64,
     optimizer: Option<&dyn WeightOptimizer>,
+    weight_update: Option<WeightUpdate>,
 ) -> Result<()> {
     if particles == 0 {
         return Err(Error::config(
@@ -84,6 +91,7 @@ pub(crate) fn validate(
     crate::optim::validate_box_sigmas("box_sigmas", box_sigmas)?;
     if let Some(o) = optimizer {
         o.validate()?;
+        WeightUpdate::for_stage(weight_update, o)?;
     }
     Ok(())
 }

@@ -73,12 +73,19 @@ fn from_value(value: toml::Value) -> Result<Box<dyn WeightOptimizer>> {
 
 /// An unknown `type` tag: the registry names the tags it knows; add that
 /// a tag defined in another crate is registered only when that crate is
-/// linked into the binary.
+/// linked into the binary. A `weight_update` in an optimiser table: say
+/// where the setting lives now.
 fn unknown_type_hint(message: &str) -> String {
     if message.starts_with("unknown variant") {
         format!(
             "{message}; if the type is defined in another crate, that crate must be linked into \
              this binary: depend on it and name it once, e.g. `use my_optimizers as _;`"
+        )
+    } else if message.starts_with("unknown field `weight_update`") {
+        format!(
+            "{message}; the weight rule is a setting of the filter stage, not of the optimiser: \
+             set `weight_update` beside `optimizer` (the `[slam]` table, `FilterSettings`, \
+             `FilterBuilder::weight_update`)"
         )
     } else {
         message.to_string()

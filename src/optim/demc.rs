@@ -11,7 +11,9 @@
 //! prior × likelihood in particle `i`'s context. Differences of angles are
 //! wrapped and angles wrap; bounds are not used (the target is unbounded).
 //!
-//! Why the weights are kept (the default [`WeightUpdate::Keep`]): given the
+//! Why the weights are kept (the move declares
+//! [`WeightOptimizer::leaves_target_invariant`], so the stage keeps them and
+//! refuses the `fitness` rule, see [`WeightUpdate::for_stage`](crate::optim::WeightUpdate::for_stage)): given the
 //! other particles the proposal is symmetric in `x_i ↔ x'`, so each update
 //! is a Metropolis step reversible with respect to `π_i`. A
 //! `π_i`-invariant kernel applied after weighting leaves the weighted
@@ -28,7 +30,7 @@ use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::optim::search::diff;
 use crate::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, Termination, WeightOptimizer, WeightUpdate,
+    GenomeProblem, OptimReport, Population, StepContext, Termination, WeightOptimizer,
 };
 use crate::par::prelude::*;
 use crate::rng::{purpose, stream};
@@ -54,7 +56,7 @@ impl Default for Epsilon {
 }
 
 /// DE-MC configuration. Defaults: one sweep, `γ = 2.38/√(2d)`,
-/// `ε` relative 0.01, weights kept.
+/// `ε` relative 0.01.
 ///
 /// In a config: `type = "de-mc"`, `sweeps = 3`, `gamma = 1.0`,
 /// `epsilon = { absolute = 1e-3 }`.
@@ -67,8 +69,6 @@ pub struct DeMcConfig {
     pub gamma: Option<f64>,
     /// The jitter `ε`.
     pub epsilon: Epsilon,
-    /// How weights are set afterwards (default `keep`; see the module docs).
-    pub weight_update: WeightUpdate,
 }
 
 impl Default for DeMcConfig {
@@ -77,7 +77,6 @@ impl Default for DeMcConfig {
             sweeps: 1,
             gamma: None,
             epsilon: Epsilon::default(),
-            weight_update: WeightUpdate::Keep,
         }
     }
 }
@@ -129,10 +128,15 @@ impl WeightOptimizer for DeMcConfig {
         }
         Ok(())
     }
+    /// A Metropolis–Hastings move reversible with respect to each
+    /// particle's target: the weights are kept (see the module docs).
+    fn leaves_target_invariant(&self) -> bool {
+        true
+    }
     fn optimize(
         &mut self,
         problem: &dyn GenomeProblem,
-        mut pop: Population<'_>,
+        pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport> {
         let (n, d) = check_shapes(problem, &pop)?;
@@ -207,8 +211,9 @@ impl WeightOptimizer for DeMcConfig {
                 )
                 .sum::<Result<usize>>()?;
         }
-        let finals: Vec<f64> = state.iter().map(|s| s.1).collect();
-        self.weight_update.apply(&mut pop, &finals);
+        for (o, s) in pop.objectives.iter_mut().zip(&state) {
+            *o = if s.1.is_nan() { f64::INFINITY } else { s.1 };
+        }
         let moved = initial
             .chunks(d)
             .zip(pop.genomes.chunks(d))

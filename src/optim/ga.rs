@@ -14,7 +14,7 @@
 //! per generation, all counted).
 
 use crate::error::{Error, Result};
-use crate::optim::WeightUpdate;
+
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
 use crate::optim::scope::Scope;
 use crate::optim::search::{Evaluator, SearchPopulation, clamp_gene, diff, sanitize};
@@ -74,8 +74,7 @@ impl Crossover {
 
 /// GA configuration. Defaults: `NP = 10`, `G_max = 1000`, binary
 /// tournaments, BLX-0.5 with rate 0.9, mutation rate `1/D` with sd 0.1 of
-/// the box width, one elite, per-particle scope, weight from the final
-/// fitness.
+/// the box width, one elite, per-particle scope.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GaConfig {
@@ -99,8 +98,6 @@ pub struct GaConfig {
     pub early_stop: Option<EarlyStop>,
     /// Population scope.
     pub scope: Scope,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
 }
 
 impl Default for GaConfig {
@@ -116,7 +113,6 @@ impl Default for GaConfig {
             elitism: 1,
             early_stop: None,
             scope: Scope::PerParticle,
-            weight_update: WeightUpdate::Fitness,
         }
     }
 }

@@ -145,16 +145,17 @@ pub trait GenomeProblem: Sync {
     }
 }
 
-/// The particle set as an optimiser sees it.
+/// The particle set as an optimiser sees it: the genomes to move, and where
+/// to write each particle's objective at its final genome. How the weights
+/// are then set is the filter stage's rule ([`WeightUpdate`]), not the
+/// optimiser's.
 #[derive(Debug)]
 pub struct Population<'a> {
     /// Genomes, particle-major: particle `i` is `genomes[i*D..(i+1)*D]`.
     pub genomes: &'a mut [f64],
-    /// Log-weights before this step's increment.
-    pub base_log_weights: &'a [f64],
-    /// Log-weights after the proposal (base + increment); the optimiser
-    /// overwrites them according to its [`WeightUpdate`].
-    pub log_weights: &'a mut [f64],
+    /// Out: the objective of particle `i`'s final genome, evaluated in its
+    /// context (`+inf` for a NaN), one per particle.
+    pub objectives: &'a mut [f64],
 }
 
 /// Where in the run the optimiser is called: it derives its random streams
@@ -167,47 +168,87 @@ pub struct StepContext {
     pub step: u64,
 }
 
-/// How the particle weights are set after optimisation.
+/// How the filter stage sets the particle weights after the optimiser has
+/// moved the particles: a setting of the stage (`FilterSettings`,
+/// `SlamConfig`), `weight_update` in a config file.
 ///
 /// There is no "multiply" rule: the product of the proposal weight (a
 /// density ratio at the sampled pose) and the fitness at the moved pose is
 /// not the weight of anything. The `fitness` rule with
 /// `fitness_covariance = "sf-prior"` (FastSLAM) is the well-defined product:
 /// `p(z | g) · p(g | x_{t−1})` evaluated at the final pose `g` alone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+///
+/// A move that leaves each particle's target invariant (DE-MC, the plain
+/// filter's identity, [`WeightOptimizer::leaves_target_invariant`]) keeps the
+/// weights: the `fitness` rule would weigh the particle twice by the same
+/// data, and [`WeightUpdate::for_stage`] refuses it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WeightUpdate {
     /// `log w = base - f(final genome)`: the weight is the fitness at the
     /// final genome (the paper's "update weight of particles based on
-    /// optimizer").
-    #[default]
+    /// optimizer"); the default after a search.
     Fitness,
-    /// Keep the proposal weight (computed at the sampled pose).
+    /// Keep the proposal weight (computed at the sampled pose); the default
+    /// after a target-invariant move.
     Keep,
 }
 
 impl WeightUpdate {
-    /// Applies the rule given each particle's objective at its final genome.
-    pub fn apply(self, pop: &mut Population<'_>, final_objective: &[f64]) {
+    /// The rule a stage applies after `optimizer`: `rule` when given, else
+    /// the optimiser's default (`keep` for a move that leaves the target
+    /// invariant, `fitness` for a search). `fitness` after an invariant
+    /// move is refused, naming `weight_update`.
+    pub fn for_stage(rule: Option<WeightUpdate>, optimizer: &dyn WeightOptimizer) -> Result<Self> {
+        let invariant = optimizer.leaves_target_invariant();
+        match (rule, invariant) {
+            (Some(WeightUpdate::Fitness), true) => Err(Error::config(
+                "weight_update",
+                format!(
+                    "`{}` leaves each particle's target invariant, so its weights must be kept \
+                     (\"keep\"); \"fitness\" would weigh the particles by the data twice",
+                    optimizer.name()
+                ),
+            )),
+            (Some(r), _) => Ok(r),
+            (None, true) => Ok(WeightUpdate::Keep),
+            (None, false) => Ok(WeightUpdate::Fitness),
+        }
+    }
+
+    /// Sets `log_weights` by the rule: `fitness` writes
+    /// `base − objective` per particle (`base`, the log-weights before this
+    /// step's increment; `objectives`, each particle's objective at its
+    /// final genome); `keep` leaves the proposal's log-weights as they are.
+    /// A NaN objective under `fitness` is an optimiser that reported none
+    /// (the stages fill the slots with NaN before the call): an error naming
+    /// the particle, the weights untouched.
+    pub fn apply(self, log_weights: &mut [f64], base: &[f64], objectives: &[f64]) -> Result<()> {
         match self {
             WeightUpdate::Fitness => {
-                for ((w, b), f) in pop
-                    .log_weights
-                    .iter_mut()
-                    .zip(pop.base_log_weights)
-                    .zip(final_objective)
-                {
+                if let Some(i) = objectives.iter().position(|f| f.is_nan()) {
+                    return Err(Error::input(
+                        "Population::objectives",
+                        format!(
+                            "particle {i} has no objective (NaN) after the optimiser: an optimiser \
+                             reports the objective of every final genome (+inf for a NaN)"
+                        ),
+                    ));
+                }
+                for ((w, b), f) in log_weights.iter_mut().zip(base).zip(objectives) {
                     *w = b - f;
                 }
             }
             WeightUpdate::Keep => {}
         }
+        Ok(())
     }
 }
 
 /// An optional filter stage between proposal and weight update: it sees the
 /// particles as a population of genomes with an objective, may move them,
-/// and sets the new weights.
+/// and reports each particle's objective at its final genome; the stage
+/// then sets the weights ([`WeightUpdate`]).
 ///
 /// Object-safe and `#[typetag::serde]`: a config file names an optimiser by
 /// its `type` tag and the filter holds a `Box<dyn WeightOptimizer>`. An
@@ -230,6 +271,13 @@ pub trait WeightOptimizer: dyn_clone::DynClone + Send + Sync + std::fmt::Debug {
         pop: Population<'_>,
         ctx: StepContext,
     ) -> Result<OptimReport>;
+    /// Whether the move leaves each particle's target distribution
+    /// invariant (a Metropolis–Hastings move such as DE-MC): then the stage
+    /// keeps the weights and refuses the `fitness` rule. `false` (a search)
+    /// by default.
+    fn leaves_target_invariant(&self) -> bool {
+        false
+    }
     /// The optimiser as a [`Searcher`] of one population, what
     /// [`minimize`] runs on a plain function, when it is a population
     /// method (DE, MDE, PSO, GA); `None` by default.
@@ -248,7 +296,8 @@ impl<'a> dyn WeightOptimizer + 'a {
     }
 }
 
-/// The plain filter: no optimisation; weights are left as proposed.
+/// The plain filter: no optimisation; the particles stay where the proposal
+/// put them (so their objectives are not evaluated) and the weights are kept.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct NoOptimizer;
 
@@ -267,5 +316,9 @@ impl WeightOptimizer for NoOptimizer {
         _: StepContext,
     ) -> Result<OptimReport> {
         Ok(OptimReport::default())
+    }
+    /// The identity leaves every target invariant: the weights are kept.
+    fn leaves_target_invariant(&self) -> bool {
+        true
     }
 }

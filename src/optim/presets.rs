@@ -13,7 +13,7 @@ pub const NAMES: [&str; 6] = ["none", "de-fastslam", "mde-fastslam2", "pso", "ga
 
 /// DE-FastSLAM as the paper runs it (section V, after its ref. 11):
 /// DE/rand/1 (eq. 10), `F = 0.4`, `CR = 0.8`, `NP = 10`, `G_max = 1000`,
-/// per-particle populations, weight from the final fitness.
+/// per-particle populations.
 ///
 /// ```
 /// let de = metapf::optim::presets::de_fastslam();
@@ -28,7 +28,7 @@ pub fn de_fastslam() -> DeConfig {
 /// 1.0}` and 18c (`mean/hdif-ldif`) with `F2 = {0.3,…,0.7}`,
 /// `CR2 = {0.4,…,0.8}`; `NP = 10`, `G_max = 1000`, selection over the first
 /// 50 generations scored by improvement per use, LDIF ranking `pair-mean`,
-/// per-particle populations, weight from the final fitness.
+/// per-particle populations.
 ///
 /// ```
 /// let mde = metapf::optim::presets::mde_fastslam2();

@@ -15,7 +15,7 @@
 //! particle-set scope gives particle `i` its `p_i`.
 
 use crate::error::{Error, Result};
-use crate::optim::WeightUpdate;
+
 use crate::optim::engine::{EarlyStop, Engine, Generation, SearchStats};
 use crate::optim::scope::Scope;
 use crate::optim::search::{Evaluator, SearchPopulation, clamp_gene, diff, sanitize};
@@ -25,8 +25,7 @@ use serde::{Deserialize, Serialize};
 
 /// PSO configuration. Defaults: `NP = 10`, `G_max = 1000`, Clerc–Kennedy
 /// constriction values `w = 0.7298`, `c1 = c2 = 1.49618`, velocity clamp
-/// `κ = 0.2` of the box width, per-particle scope, weight from the final
-/// fitness.
+/// `κ = 0.2` of the box width, per-particle scope.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PsoConfig {
@@ -46,8 +45,6 @@ pub struct PsoConfig {
     pub early_stop: Option<EarlyStop>,
     /// Population scope.
     pub scope: Scope,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
 }
 
 impl Default for PsoConfig {
@@ -61,7 +58,6 @@ impl Default for PsoConfig {
             velocity_clamp: 0.2,
             early_stop: None,
             scope: Scope::PerParticle,
-            weight_update: WeightUpdate::Fitness,
         }
     }
 }

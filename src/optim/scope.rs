@@ -7,13 +7,13 @@
 //! [`WeightOptimizer`](super::WeightOptimizer) impl checks them ([`RunSettings::check`]), runs a
 //! filter step with [`run_scoped`] and hands out a [`Searcher`], and it
 //! gets both scopes, the bounds, the early stop, the evaluation count,
-//! the random streams, the weight update and [`super::minimize`]. For a
+//! the random streams and [`super::minimize`]. For a
 //! configuration that is its own engine the [`crate::population_optimizer`]
 //! macro writes that impl. See [`super::walker`] for a worked example.
 
 use super::engine::{self, EarlyStop, Engine, Limits, SearchStats};
 use super::search::{Evaluator, OneParticleObjective, ParticleSetObjective, SearchPopulation};
-use super::{GenomeProblem, OptimReport, Population, StepContext, WeightUpdate};
+use super::{GenomeProblem, OptimReport, Population, StepContext};
 use crate::error::{Error, Result};
 use crate::par::prelude::*;
 use crate::rng::{Rng, purpose, stream};
@@ -42,26 +42,19 @@ pub enum Scope {
 }
 
 /// The settings every population optimiser has: where its populations
-/// live, when a search stops and how the weights are set afterwards.
+/// live and when a search stops.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSettings {
     /// Where the populations live.
     pub scope: Scope,
     /// When one search stops.
     pub limits: Limits,
-    /// How the weights are set afterwards.
-    pub weight_update: WeightUpdate,
 }
 
 impl RunSettings {
     /// The settings of a configuration with these fields; no evaluation
     /// budget (a filter step runs `G_max` generations or stops early).
-    pub fn new(
-        scope: Scope,
-        g_max: usize,
-        early_stop: Option<EarlyStop>,
-        weight_update: WeightUpdate,
-    ) -> Self {
+    pub fn new(scope: Scope, g_max: usize, early_stop: Option<EarlyStop>) -> Self {
         Self {
             scope,
             limits: Limits {
@@ -69,7 +62,6 @@ impl RunSettings {
                 max_evaluations: None,
                 early_stop,
             },
-            weight_update,
         }
     }
 
@@ -224,14 +216,13 @@ pub fn check_shapes(problem: &dyn GenomeProblem, pop: &Population<'_>) -> Result
     if d == 0 {
         return Err(Error::input("GenomeProblem::dim", "genome dimension is 0"));
     }
-    if pop.genomes.len() != n * d || pop.log_weights.len() != n || pop.base_log_weights.len() != n {
+    if pop.genomes.len() != n * d || pop.objectives.len() != n {
         return Err(Error::input(
             "population",
             format!(
-                "{} genome values, {} log-weights and {} base log-weights for {n} particles of dimension {d}",
+                "{} genome values and {} objective slots for {n} particles of dimension {d}",
                 pop.genomes.len(),
-                pop.log_weights.len(),
-                pop.base_log_weights.len()
+                pop.objectives.len(),
             ),
         ));
     }
@@ -239,9 +230,8 @@ pub fn check_shapes(problem: &dyn GenomeProblem, pop: &Population<'_>) -> Result
 }
 
 /// Runs `engine` over `pop` in `settings.scope` until `settings.limits`,
-/// writes the final genomes back, sets the weights by
-/// `settings.weight_update` (by default from the final fitness, eq. 21) and
-/// reports. `OptimReport::generations` is the
+/// writes the final genomes back with their objectives (`pop.objectives`;
+/// the stage sets the weights from them) and reports. `OptimReport::generations` is the
 /// maximum over the populations, `evaluations`, `skipped_generations` and
 /// `improving_generations` their sums (initial evaluations included). The engine's extras come back one per
 /// population, in particle order.
@@ -254,14 +244,10 @@ pub fn run_scoped<S: Engine>(
     engine: &S,
     settings: RunSettings,
     problem: &dyn GenomeProblem,
-    mut pop: Population<'_>,
+    pop: Population<'_>,
     ctx: StepContext,
 ) -> Result<(OptimReport, Vec<S::Extra>)> {
-    let RunSettings {
-        scope,
-        limits,
-        weight_update,
-    } = settings;
+    let RunSettings { scope, limits } = settings;
     let (n, d) = check_shapes(problem, &pop)?;
     let angles: Vec<bool> = (0..d).map(|j| problem.is_angle(j)).collect();
     let mut report = OptimReport::default();
@@ -330,7 +316,7 @@ pub fn run_scoped<S: Engine>(
             (sp.fitness, vec![res.extra])
         }
     };
-    weight_update.apply(&mut pop, &finals);
+    pop.objectives.copy_from_slice(&finals);
     Ok((report, extras))
 }
 
@@ -351,8 +337,8 @@ fn with_particle(e: Error, i: usize) -> Error {
 /// Makes a configuration that is its own [`Engine`] a filter stage:
 /// `population_optimizer!(Type, "tag", "display name")` writes its
 /// `#[typetag::serde(name = "tag")]` [`WeightOptimizer`](super::WeightOptimizer) impl, with the
-/// settings taken from its fields `scope`, `g_max`, `early_stop` and
-/// `weight_update`: validation by [`RunSettings::check`], the filter step
+/// settings taken from its fields `scope`, `g_max` and `early_stop`:
+/// validation by [`RunSettings::check`], the filter step
 /// by [`run_scoped`], and a [`Searcher`] for [`super::minimize`]. PSO and
 /// GA are written this way; so is a user's population method (the macro
 /// needs `typetag` and `serde` in scope, as `metapf::optim::prelude::*`
@@ -366,13 +352,7 @@ macro_rules! population_optimizer {
                 $name.into()
             }
             fn validate(&self) -> $crate::Result<()> {
-                $crate::optim::RunSettings::new(
-                    self.scope,
-                    self.g_max,
-                    self.early_stop,
-                    self.weight_update,
-                )
-                .check(self)
+                $crate::optim::RunSettings::new(self.scope, self.g_max, self.early_stop).check(self)
             }
             fn optimize(
                 &mut self,
@@ -380,21 +360,13 @@ macro_rules! population_optimizer {
                 pop: $crate::optim::Population<'_>,
                 ctx: $crate::optim::StepContext,
             ) -> $crate::Result<$crate::optim::OptimReport> {
-                let settings = $crate::optim::RunSettings::new(
-                    self.scope,
-                    self.g_max,
-                    self.early_stop,
-                    self.weight_update,
-                );
+                let settings =
+                    $crate::optim::RunSettings::new(self.scope, self.g_max, self.early_stop);
                 Ok($crate::optim::scope::run_scoped(&*self, settings, problem, pop, ctx)?.0)
             }
             fn searcher(&self) -> ::std::option::Option<$crate::optim::Searcher<'_>> {
-                let settings = $crate::optim::RunSettings::new(
-                    self.scope,
-                    self.g_max,
-                    self.early_stop,
-                    self.weight_update,
-                );
+                let settings =
+                    $crate::optim::RunSettings::new(self.scope, self.g_max, self.early_stop);
                 Some($crate::optim::Searcher::new(
                     ::std::borrow::Cow::Borrowed(self),
                     settings.limits,

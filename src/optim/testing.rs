@@ -21,12 +21,13 @@
 //!   a bound: eq. 16 maps an out-of-box trial to `U + rand·(x − U)`, on the
 //!   bound with probability ~0 unless an earlier value of that gene was
 //!   already there, while a clamp puts it exactly on the bound;
-//! - every final genome that moved was evaluated, lies in its box, and its
-//!   log-weight is what the weight rule gives when the final genomes are
-//!   evaluated again: under [`WeightUpdate::Fitness`] exactly (bit for
-//!   bit, the objective is deterministic) `base − f(final genome)`, under
-//!   [`WeightUpdate::Keep`] the proposal's log-weight; a weight computed
-//!   from an objective that belongs to another genome is named as stale;
+//! - every final genome that moved was evaluated and lies in its box, and
+//!   the objective reported with it (`Population::objectives`, what the
+//!   stage's `fitness` weight rule uses) is, bit for bit, the objective of
+//!   the final genome evaluated again (the objective is deterministic); an
+//!   objective that belongs to another genome is named as stale. A move that
+//!   leaves the target invariant (DE-MC) is not checked here: its stage
+//!   keeps the weights whatever it reports;
 //! - each given bad configuration is an [`Error::InvalidConfig`] naming
 //!   the expected field.
 //!
@@ -56,7 +57,7 @@
 
 use super::config::{from_json_str, from_toml_str, to_json_string};
 use super::search::unwrap_to_box;
-use super::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate};
+use super::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
 use crate::error::Error;
 use crate::num::wrap_angle;
 use std::f64::consts::PI;
@@ -216,13 +217,9 @@ impl GenomeProblem for KitProblem {
 pub struct KitRun {
     /// Final genomes.
     pub genomes: Vec<f64>,
-    /// Final log-weights.
-    pub log_weights: Vec<f64>,
-    /// The log-weights before the step (`base_log_weights` of the
-    /// [`Population`]).
-    pub base_log_weights: Vec<f64>,
-    /// The log-weights the optimiser was given (after the proposal).
-    pub proposal_log_weights: Vec<f64>,
+    /// The objective the optimiser reported with each final genome
+    /// (`objectives` of the [`Population`], NaN where it wrote none).
+    pub objectives: Vec<f64>,
     /// The optimiser's report.
     pub report: OptimReport,
     /// Objective calls made.
@@ -233,8 +230,7 @@ pub struct KitRun {
 
 /// Runs a fresh copy of `opt` (after `reset`) on `problem` at `seed`,
 /// step 1, on a rayon pool of `threads` threads, from the problem's start
-/// genomes with base log-weights `−0.1·(i + 1)` and proposal log-weights
-/// `base − 0.3 − 0.05·i`.
+/// genomes.
 pub fn run_on(
     opt: &dyn WeightOptimizer,
     problem: &KitProblem,
@@ -245,21 +241,14 @@ pub fn run_on(
     o.reset();
     let n = problem.len();
     let mut genomes = problem.starts().to_vec();
-    let base: Vec<f64> = (0..n).map(|i| -0.1 * (i + 1) as f64).collect();
-    let proposal: Vec<f64> = base
-        .iter()
-        .enumerate()
-        .map(|(i, b)| b - 0.3 - 0.05 * i as f64)
-        .collect();
-    let mut log_weights = proposal.clone();
+    let mut objectives = vec![f64::NAN; n];
     problem.reset_calls();
     let run = || {
         o.optimize(
             problem,
             Population {
                 genomes: &mut genomes,
-                base_log_weights: &base,
-                log_weights: &mut log_weights,
+                objectives: &mut objectives,
             },
             StepContext { seed, step: 1 },
         )
@@ -282,9 +271,7 @@ pub fn run_on(
         .unwrap_or_else(|e| panic!("{}: optimize failed on the kit problem: {e}", opt.name()));
     KitRun {
         genomes,
-        log_weights,
-        base_log_weights: base,
-        proposal_log_weights: proposal,
+        objectives,
         report,
         calls: problem.calls(),
         evaluations: problem.evaluations(),
@@ -337,12 +324,6 @@ fn type_tag(opt: &dyn WeightOptimizer) -> Option<String> {
     v.get("type")?.as_str().map(str::to_owned)
 }
 
-/// The weight rule a configuration declares in its `weight_update` field.
-fn declared_weight_update(opt: &dyn WeightOptimizer) -> Option<WeightUpdate> {
-    let v = serde_json::to_value(opt).ok()?;
-    serde_json::from_value(v.get("weight_update")?.clone()).ok()
-}
-
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
@@ -382,7 +363,7 @@ pub fn check_optimizer_with(opt: &dyn WeightOptimizer, options: &KitOptions<'_>)
     let b = run_on(back.as_ref(), &problem, 11, 1);
     let same = |x: &KitRun, y: &KitRun| {
         bits(&x.genomes) == bits(&y.genomes)
-            && bits(&x.log_weights) == bits(&y.log_weights)
+            && bits(&x.objectives) == bits(&y.objectives)
             && x.report == y.report
             && x.evaluations.len() == y.evaluations.len()
             && x.evaluations
@@ -421,7 +402,9 @@ pub fn check_optimizer_with(opt: &dyn WeightOptimizer, options: &KitOptions<'_>)
     if let Some(fault) = final_genome_faults(&problem, &a, rule) {
         panic!("{name}: {fault}");
     }
-    if let Some(fault) = weight_faults(&problem, &a, declared_weight_update(opt)) {
+    if !opt.leaves_target_invariant()
+        && let Some(fault) = objective_faults(&problem, &a)
+    {
         panic!("{name}: {fault}");
     }
     // clear config errors
@@ -678,63 +661,36 @@ fn final_genome_faults(problem: &KitProblem, run: &KitRun, rule: BoxRule) -> Opt
     None
 }
 
-/// The final log-weights against the final genomes evaluated again.
-fn weight_faults(
-    problem: &KitProblem,
-    run: &KitRun,
-    declared: Option<WeightUpdate>,
-) -> Option<String> {
-    let n = problem.len();
-    let kept = |i: usize| run.log_weights[i].to_bits() == run.proposal_log_weights[i].to_bits();
-    for (i, w) in run.log_weights.iter().enumerate() {
-        if w.is_nan() {
-            return Some(format!("particle {i}: the final log-weight is NaN"));
-        }
-    }
-    // the rule declared in the config, else the one the weights follow
-    let rule = declared.unwrap_or(if (0..n).all(kept) {
-        WeightUpdate::Keep
-    } else {
-        WeightUpdate::Fitness
-    });
-    for i in 0..n {
+/// The reported objectives against the final genomes evaluated again.
+fn objective_faults(problem: &KitProblem, run: &KitRun) -> Option<String> {
+    for i in 0..problem.len() {
         let g = &run.genomes[D * i..D * i + D];
-        let w = run.log_weights[i];
-        let base = run.base_log_weights[i];
-        match rule {
-            WeightUpdate::Keep => {
-                if !kept(i) {
-                    return Some(format!(
-                        "particle {i}: the weight rule is `keep`, but the log-weight changed from {} to {w}",
-                        run.proposal_log_weights[i]
-                    ));
-                }
-            }
-            WeightUpdate::Fitness => {
-                let f = problem.value(i, g);
-                let want = base - f;
-                if w.to_bits() == want.to_bits() {
-                    continue;
-                }
-                let stale = run
-                    .evaluations
-                    .iter()
-                    .filter(|e| e.particle == i)
-                    .enumerate()
-                    .find(|(_, e)| (base - e.value).to_bits() == w.to_bits());
-                return Some(match stale {
-                    Some((k, e)) => format!(
-                        "particle {i}: stale objective stored with the final genome: the final log-weight {w} is base {base} − {}, the objective of genome {:?} (the particle's evaluation {}), but the final genome {g:?} evaluates to {f} (log-weight {want} under `fitness`)",
-                        e.value,
-                        e.genome,
-                        k + 1
-                    ),
-                    None => format!(
-                        "particle {i}: the final log-weight {w} is not base {base} − f(final genome {g:?}) = {want} (f = {f}; the rule is `fitness`), nor base − the objective of any genome evaluated for that particle: the objective stored with the final genome is wrong"
-                    ),
-                });
-            }
+        let reported = run.objectives[i];
+        if reported.is_nan() {
+            return Some(format!(
+                "particle {i}: no objective reported with the final genome {g:?} (`Population::objectives` left NaN; a NaN objective is reported as +inf)"
+            ));
         }
+        let f = problem.value(i, g);
+        if reported.to_bits() == f.to_bits() {
+            continue;
+        }
+        let stale = run
+            .evaluations
+            .iter()
+            .filter(|e| e.particle == i)
+            .enumerate()
+            .find(|(_, e)| e.value.to_bits() == reported.to_bits());
+        return Some(match stale {
+            Some((k, e)) => format!(
+                "particle {i}: stale objective stored with the final genome: the reported objective {reported} is that of genome {:?} (the particle's evaluation {}), but the final genome {g:?} evaluates to {f}",
+                e.genome,
+                k + 1
+            ),
+            None => format!(
+                "particle {i}: the reported objective {reported} is not f(final genome {g:?}) = {f}, nor the objective of any genome evaluated for that particle: the objective stored with the final genome is wrong"
+            ),
+        });
     }
     None
 }

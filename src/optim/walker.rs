@@ -11,8 +11,7 @@
 //! [`Engine`](super::engine::Engine): how one generation `G → G+1` changes
 //! a [`SearchPopulation`](super::SearchPopulation) (genomes, their
 //! objective values, each row's box). A configuration that is its own
-//! engine and has the fields `scope`, `g_max`, `early_stop` and
-//! `weight_update` gets its `WeightOptimizer` impl from one line,
+//! engine and has the fields `scope`, `g_max` and `early_stop` gets its `WeightOptimizer` impl from one line,
 //! [`population_optimizer!`](crate::population_optimizer) (a configuration
 //! that builds a separate engine, as DE does, writes the same three
 //! methods by hand: [`RunSettings::check`](super::RunSettings::check),
@@ -40,12 +39,11 @@
 //!     g_max: usize,
 //!     early_stop: Option<EarlyStop>,
 //!     scope: Scope,
-//!     weight_update: WeightUpdate,
 //! }
 //!
 //! impl Default for Jump {
 //!     fn default() -> Self {
-//!         Jump { jitter: 0.05, np: 10, g_max: 50, early_stop: None, scope: Scope::PerParticle, weight_update: WeightUpdate::Fitness }
+//!         Jump { jitter: 0.05, np: 10, g_max: 50, early_stop: None, scope: Scope::PerParticle }
 //!     }
 //! }
 //!
@@ -113,7 +111,7 @@
 //!     }
 //! };
 //! # let _ = climb; // used inside a WeightOptimizer::optimize:
-//! // per_particle(problem, pop, ctx, WeightUpdate::Fitness, climb)
+//! // per_particle(problem, pop, ctx, climb)
 //! ```
 //!
 //! **What you get back.** Every call returns an
@@ -136,7 +134,7 @@
 
 use super::scope::check_shapes;
 use super::search::repair_gene;
-use super::{GenomeProblem, OptimReport, Population, StepContext, Termination, WeightUpdate};
+use super::{GenomeProblem, OptimReport, Population, StepContext, Termination};
 use crate::error::Result;
 use crate::par::prelude::*;
 use crate::rng::{Rng, purpose, stream};
@@ -221,8 +219,8 @@ impl Walker<'_> {
 
 /// Runs a single-solution move on every particle: `walk` gets a
 /// [`Walker`] at the particle's genome (evaluated once), proposes and
-/// accepts; the walker's final genome becomes the particle's and the
-/// weights are set by `weight_update` from its objective. Particles run in
+/// accepts; the walker's final genome becomes the particle's, its
+/// objective goes to `pop.objectives` (the stage sets the weights). Particles run in
 /// parallel, each from its own random stream, so the result does not
 /// depend on the thread count. The report's `generations` is the most
 /// proposals one particle made, `evaluations` their total (initial
@@ -230,9 +228,8 @@ impl Walker<'_> {
 /// every particle's termination is [`Termination::Moves`].
 pub fn per_particle<F>(
     problem: &dyn GenomeProblem,
-    mut pop: Population<'_>,
+    pop: Population<'_>,
     ctx: StepContext,
-    weight_update: WeightUpdate,
     walk: F,
 ) -> Result<OptimReport>
 where
@@ -272,13 +269,14 @@ where
         })
         .collect();
     let mut report = OptimReport::default();
-    let finals: Vec<f64> = outcomes.iter().map(|o| o.0).collect();
+    for (o, &(f, ..)) in pop.objectives.iter_mut().zip(&outcomes) {
+        *o = f;
+    }
     for &(_, moved, proposals, evaluations) in &outcomes {
         report.moved += usize::from(moved);
         report.generations = report.generations.max(proposals);
         report.evaluations += evaluations;
     }
     report.count_termination(Termination::Moves, outcomes.len());
-    weight_update.apply(&mut pop, &finals);
     Ok(report)
 }

@@ -8,7 +8,7 @@ use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEst
 use super::store::StoreKind;
 use crate::error::{Error, Result};
 use crate::filter::FilterSettings;
-use crate::optim::WeightOptimizer;
+use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::resample::ResamplerKind;
 use serde::{Deserialize, Serialize};
 
@@ -109,6 +109,11 @@ pub struct SlamConfig {
     /// per genome dimension (eqs. 9 and 16), σ from the refined proposal
     /// covariance; default 3 ([`crate::optim::DEFAULT_BOX_SIGMAS`]).
     pub box_sigmas: f64,
+    /// Reading: how the stage sets the weights after the optimiser, from
+    /// the fitness at the final pose (`fitness`) or the proposal's weight
+    /// kept (`keep`); unset, the optimiser's default (`fitness` after a
+    /// search, `keep` after DE-MC; [`WeightUpdate::for_stage`]).
+    pub weight_update: Option<WeightUpdate>,
     /// Reading: where the optimiser runs, before the map update (default)
     /// or after it (Algorithm 1's order).
     pub optimizer_order: OptimizerOrder,
@@ -141,6 +146,7 @@ impl Default for SlamConfig {
             optimizer: None,
             store: StoreKind::Tree,
             box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
+            weight_update: None,
             optimizer_order: OptimizerOrder::default(),
             fitness_covariance: FitnessCovariance::default(),
             resample: ResampleRule::default(),
@@ -165,6 +171,7 @@ impl SlamConfig {
             self.ess_threshold,
             self.box_sigmas,
             self.optimizer.as_deref(),
+            self.weight_update,
         )?;
         if self.causal_every == 0 {
             return Err(Error::config("causal_every", "must be at least 1 scan"));
@@ -181,6 +188,7 @@ impl SlamConfig {
             resampler: self.resampler,
             box_sigmas: self.box_sigmas,
             optimizer: self.optimizer.clone(),
+            weight_update: self.weight_update,
         }
     }
 
@@ -194,8 +202,10 @@ impl SlamConfig {
             resampler,
             box_sigmas,
             optimizer,
+            weight_update,
         } = settings;
         (self.particles, self.seed, self.ess_threshold) = (particles, seed, ess_threshold);
         (self.resampler, self.box_sigmas, self.optimizer) = (resampler, box_sigmas, optimizer);
+        self.weight_update = weight_update;
     }
 }

@@ -2,7 +2,9 @@
 //! quadratic bowl per particle, and a runner.
 #![allow(dead_code)]
 
-use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, diff};
+use metapf::optim::{
+    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate, diff,
+};
 use metapf::rng::stream;
 use rand::RngExt;
 
@@ -75,7 +77,10 @@ impl GenomeProblem for Bowls {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     pub genomes: Vec<f64>,
+    /// The log-weights the stage set from `objectives`.
     pub log_weights: Vec<f64>,
+    /// The objective reported with each final genome.
+    pub objectives: Vec<f64>,
     pub report: OptimReport,
 }
 
@@ -89,10 +94,26 @@ impl Outcome {
     }
 }
 
-/// Runs `opt` once on `problem` from `start` genomes; base log-weights 0,
-/// proposal log-weights `-objective(start)`.
+/// Runs `opt` once on `problem` from `start` genomes, and sets the weights
+/// as a filter stage does by the optimiser's default rule
+/// ([`run_once_with`]).
 pub fn run_once(
     opt: &mut dyn WeightOptimizer,
+    problem: &dyn GenomeProblem,
+    start: &[f64],
+    seed: u64,
+    step: u64,
+) -> Outcome {
+    run_once_with(opt, None, problem, start, seed, step)
+}
+
+/// Runs `opt` once on `problem` from `start` genomes; then, as the stage
+/// does, base log-weights 0 and proposal log-weights `-objective(start)`
+/// are set by `rule` (`None`: the optimiser's default,
+/// `WeightUpdate::for_stage`).
+pub fn run_once_with(
+    opt: &mut dyn WeightOptimizer,
+    rule: Option<WeightUpdate>,
     problem: &dyn GenomeProblem,
     start: &[f64],
     seed: u64,
@@ -104,20 +125,24 @@ pub fn run_once(
     let mut lw: Vec<f64> = (0..n)
         .map(|i| -problem.objective(i, &start[i * d..(i + 1) * d]))
         .collect();
+    let mut objectives = vec![f64::NAN; n];
     let report = opt
         .optimize(
             problem,
             Population {
                 genomes: &mut genomes,
-                base_log_weights: &base,
-                log_weights: &mut lw,
+                objectives: &mut objectives,
             },
             StepContext { seed, step },
         )
         .expect("optimize");
+    let rule = WeightUpdate::for_stage(rule, &*opt).expect("a weight rule for the stage");
+    rule.apply(&mut lw, &base, &objectives)
+        .expect("an objective for every particle");
     Outcome {
         genomes,
         log_weights: lw,
+        objectives,
         report,
     }
 }

@@ -19,14 +19,11 @@ pub struct OnePlusLambda {
     pub early_stop: Option<EarlyStop>,
     /// Population scope.
     pub scope: Scope,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
 }
 
 impl Default for OnePlusLambda {
     fn default() -> Self {
-        let (scope, weight_update) = (Scope::PerParticle, WeightUpdate::Fitness);
-        Self { sigma: 0.2, np: 8, g_max: 20, early_stop: None, scope, weight_update }
+        Self { sigma: 0.2, np: 8, g_max: 20, early_stop: None, scope: Scope::PerParticle }
     }
 }
 

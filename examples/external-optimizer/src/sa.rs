@@ -15,14 +15,11 @@ pub struct Annealing {
     pub t0: f64,
     /// Temperature factor per move, in (0, 1].
     pub cooling: f64,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
 }
 
 impl Default for Annealing {
     fn default() -> Self {
-        let weight_update = WeightUpdate::Fitness;
-        Self { steps: 30, step: 0.1, t0: 1.0, cooling: 0.9, weight_update }
+        Self { steps: 30, step: 0.1, t0: 1.0, cooling: 0.9 }
     }
 }
 
@@ -42,7 +39,7 @@ impl WeightOptimizer for Annealing {
         }
     }
     fn optimize(&mut self, p: &dyn GenomeProblem, pop: Population, ctx: StepContext) -> Result<OptimReport> {
-        per_particle(p, pop, ctx, self.weight_update, |w| {
+        per_particle(p, pop, ctx, |w| {
             let mut t = self.t0;
             for _ in 0..self.steps {
                 let f = w.propose(|_, x, width, r| x + self.step * width * (2.0 * r.random::<f64>() - 1.0));

@@ -7,9 +7,7 @@ use crate::error::Result;
 use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
 use crate::optim::scope::{RunSettings, Scope, Searcher, run_scoped};
-use crate::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
-};
+use crate::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
@@ -55,8 +53,6 @@ pub struct MdeConfig {
     pub early_stop: Option<EarlyStop>,
     /// Population scope.
     pub scope: Scope,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
     /// Length of the selection phase (0: selection off).
     pub selection_phase: usize,
     /// What the selection phase counts.
@@ -108,7 +104,6 @@ impl Default for MdeConfig {
             g_max: 1000,
             early_stop: None,
             scope: Scope::PerParticle,
-            weight_update: WeightUpdate::Fitness,
             selection_phase: 50,
             phase_unit: PhaseUnit::Generations,
             score: SelectionScore::Improvement,
@@ -186,9 +181,9 @@ impl MdeConfig {
         })
     }
 
-    /// Scope, limits and weight update.
+    /// Scope and limits.
     pub fn settings(&self) -> RunSettings {
-        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
+        RunSettings::new(self.scope, self.g_max, self.early_stop)
     }
 }
 

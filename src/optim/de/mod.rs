@@ -29,9 +29,7 @@ use crate::error::{Error, Result};
 use crate::optim::engine::{EarlyStop, Engine};
 use crate::optim::param::Param;
 use crate::optim::scope::{RunSettings, Scope, Searcher, run_scoped};
-use crate::optim::{
-    GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate,
-};
+use crate::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use strategy::{MutationStrategy, Rand1};
@@ -100,7 +98,7 @@ impl StrategyEntry {
 ///
 /// Defaults (what `#[serde(default)]` fills in) are the paper's
 /// DE-FastSLAM: `rand/1`, `F = 0.4`, `CR = 0.8`, `NP = 10`,
-/// `G_max = 1000`, per-particle scope, weight from the final fitness.
+/// `G_max = 1000`, per-particle scope.
 ///
 /// ```
 /// use metapf::optim::config::from_toml_str;
@@ -132,8 +130,6 @@ pub struct DeConfig {
     pub early_stop: Option<EarlyStop>,
     /// Population scope.
     pub scope: Scope,
-    /// How weights are set afterwards.
-    pub weight_update: WeightUpdate,
     /// Stop computing a population's generations once it has reached a
     /// bitwise fixed point (same result, see [`DeEngine`]); `false` computes
     /// every generation. Default `true`.
@@ -150,7 +146,6 @@ impl Default for DeConfig {
             g_max: 1000,
             early_stop: None,
             scope: Scope::PerParticle,
-            weight_update: WeightUpdate::Fitness,
             exact_exit: true,
         }
     }
@@ -174,9 +169,9 @@ impl DeConfig {
             .with_exact_exit(self.exact_exit)
     }
 
-    /// Scope, limits and weight update.
+    /// Scope and limits.
     pub fn settings(&self) -> RunSettings {
-        RunSettings::new(self.scope, self.g_max, self.early_stop, self.weight_update)
+        RunSettings::new(self.scope, self.g_max, self.early_stop)
     }
 }
 

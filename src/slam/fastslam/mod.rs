@@ -69,7 +69,7 @@ use crate::num::wrap_angle;
 pub use crate::observe::{History, Observer, StepReport};
 
 use crate::observe::Observers;
-use crate::optim::{OptimReport, Population, StepContext, WeightOptimizer};
+use crate::optim::{OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate};
 use crate::par::prelude::*;
 use crate::particles::{ParticleSet, unique_count};
 use crate::resample::{Resampler, ResamplerKind};
@@ -167,6 +167,10 @@ pub struct FastSlam<S: LandmarkStore> {
     sensor_range: f64,
     optimizer: Option<Box<dyn WeightOptimizer>>,
     box_sigmas: f64,
+    /// How the weights are set after the optimiser.
+    weight_rule: WeightUpdate,
+    /// Each particle's objective at its optimised pose.
+    objectives: Vec<f64>,
     readings: Readings,
     set: ParticleSet<Particle<S>>,
     works: Vec<Work>,
@@ -222,8 +226,10 @@ impl<S: LandmarkStore> FastSlam<S> {
             _ => max_range(log),
         };
         let mut optimizer = cfg.optimizer.clone();
+        let mut weight_rule = WeightUpdate::Fitness;
         if let Some(o) = &mut optimizer {
             o.reset();
+            weight_rule = WeightUpdate::for_stage(cfg.weight_update, o.as_ref())?;
         }
         let n = cfg.particles;
         let mut first = Particle::<S>::new(log.initial_pose);
@@ -244,6 +250,8 @@ impl<S: LandmarkStore> FastSlam<S> {
             sensor_range,
             optimizer,
             box_sigmas: cfg.box_sigmas,
+            weight_rule,
+            objectives: Vec::new(),
             readings: Readings {
                 order: cfg.optimizer_order,
                 fitness: cfg.fitness_covariance,
@@ -570,10 +578,11 @@ impl<S: LandmarkStore> FastSlam<S> {
                 self.readings.search_box,
                 self.readings.fitness,
             );
+            self.objectives.clear();
+            self.objectives.resize(states.len(), f64::NAN);
             let pop = Population {
                 genomes: &mut self.genomes,
-                base_log_weights: &self.base,
-                log_weights: lw,
+                objectives: &mut self.objectives,
             };
             opt.optimize(
                 &problem,
@@ -584,6 +593,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 },
             )?
         };
+        self.weight_rule.apply(lw, &self.base, &self.objectives)?;
         for (p, g) in states.iter_mut().zip(self.genomes.chunks_exact(3)) {
             p.pose = nalgebra::Vector3::new(g[0], g[1], wrap_angle(g[2]));
         }
