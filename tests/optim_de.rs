@@ -272,15 +272,15 @@ fn eq17_selection_accepts_a_trial_no_worse_and_keeps_a_worse_one() {
             let trials = &seen[seen.len() - 12..];
             let mut n = 0;
             for (i, u) in trials.iter().enumerate() {
-                let (fu, fx) = (f(u), before.fitness[i]);
+                let (fu, fx) = (f(u), before.objectives[i]);
                 if fu <= fx {
                     assert_eq!(pop.row(i), &u[..], "trial {i} no worse but not taken");
-                    assert_eq!(pop.fitness[i], fu);
+                    assert_eq!(pop.objectives[i], fu);
                     accepted += 1;
                     n += 1;
                 } else {
                     assert_eq!(pop.row(i), before.row(i), "worse trial {i} taken");
-                    assert_eq!(pop.fitness[i], fx);
+                    assert_eq!(pop.objectives[i], fx);
                     kept += 1;
                 }
             }
@@ -692,7 +692,7 @@ fn run_plan(
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     (
         bits(&pop.genomes),
-        bits(&pop.fitness),
+        bits(&pop.objectives),
         format!("{:?}", ev.usage()),
         rng.random::<u64>(),
     )

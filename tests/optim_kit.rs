@@ -162,7 +162,7 @@ fn de_trial(
 
 /// Greedy replacement of row `i` by the trial `u` of objective `fu`.
 fn keep_if_no_worse(pop: &mut SearchPopulation, i: usize, u: &[f64], fu: f64) {
-    if fu <= pop.fitness[i] {
+    if fu <= pop.objectives[i] {
         pop.set_row(i, u, fu);
     }
 }
@@ -311,7 +311,7 @@ one_trial_engine!(
     i,
     u,
     fu | {
-        if fu <= pop.fitness[i] {
+        if fu <= pop.objectives[i] {
             if this.bug {
                 let d = pop.d;
                 pop.genomes[i * d..(i + 1) * d].copy_from_slice(u);

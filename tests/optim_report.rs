@@ -158,7 +158,7 @@ fn last_improvement_and_trace<E: metapf::optim::Engine>(
     .unwrap();
     let mut sphere = |_: usize, g: &[f64]| g.iter().map(|v| v * v).sum::<f64>();
     pop.evaluate_all(&mut Evaluator::new(&mut sphere));
-    let start = pop.fitness[pop.best()];
+    let start = pop.objectives[pop.best()];
     let mut trace = Vec::new();
     let limits = Limits {
         g_max: 200,

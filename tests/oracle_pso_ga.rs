@@ -95,7 +95,7 @@ impl Oracle {
     fn new(pop: &SearchPopulation) -> Self {
         Self {
             p: pop.genomes.clone(),
-            fp: pop.fitness.clone(),
+            fp: pop.objectives.clone(),
             x: pop.genomes.clone(),
             v: vec![0.0; pop.genomes.len()],
             velocity_clamps: 0,
@@ -182,7 +182,7 @@ fn pso_generations_equal_the_hand_written_update_bit_for_bit() {
                     "config {c} seed {seed} generation {generation}: personal bests"
                 );
                 assert_eq!(
-                    bits(&pop.fitness),
+                    bits(&pop.objectives),
                     bits(&oracle.fp),
                     "config {c} seed {seed} generation {generation}: their objectives"
                 );
@@ -230,7 +230,7 @@ fn pso_search_over_several_generations_equals_the_hand_written_update() {
         (12, 12 * cfg.np)
     );
     assert_eq!(bits(&pop.genomes), bits(&oracle.p));
-    assert_eq!(bits(&pop.fitness), bits(&oracle.fp));
+    assert_eq!(bits(&pop.objectives), bits(&oracle.fp));
     // every angle stored wrapped, every gene inside the box
     for row in pop.genomes.chunks(3) {
         assert!(row[2] > -std::f64::consts::PI && row[2] <= std::f64::consts::PI);
@@ -406,7 +406,7 @@ fn ga_generations_equal_the_hand_written_operators_bit_for_bit() {
         let mut counts = GaCounts::default();
         for seed in 0..4 {
             let mut pop = population(cfg.np, 20 + seed);
-            let (mut genomes, mut fitness) = (pop.genomes.clone(), pop.fitness.clone());
+            let (mut genomes, mut fitness) = (pop.genomes.clone(), pop.objectives.clone());
             let mut rng = stream(seed, &[5, c as u64]);
             let mut mine = rng.clone();
             let mut state = cfg.start(&pop).unwrap();
@@ -425,7 +425,7 @@ fn ga_generations_equal_the_hand_written_operators_bit_for_bit() {
                     "config {c} seed {seed} generation {generation}: genomes"
                 );
                 assert_eq!(
-                    bits(&pop.fitness),
+                    bits(&pop.objectives),
                     bits(&fitness),
                     "config {c} seed {seed} generation {generation}: objectives"
                 );
@@ -444,7 +444,7 @@ fn ga_generations_equal_the_hand_written_operators_bit_for_bit() {
 fn ga_search_keeps_the_elites_and_equals_the_hand_written_generations() {
     let cfg = &ga_configs()[1];
     let mut pop = population(cfg.np, 31);
-    let (mut genomes, mut fitness) = (pop.genomes.clone(), pop.fitness.clone());
+    let (mut genomes, mut fitness) = (pop.genomes.clone(), pop.objectives.clone());
     let mut rng = stream(31, &[6]);
     let mut mine = rng.clone();
     let limits = Limits {
@@ -473,7 +473,7 @@ fn ga_search_keeps_the_elites_and_equals_the_hand_written_generations() {
         (10, 10 * cfg.np)
     );
     assert_eq!(bits(&pop.genomes), bits(&genomes));
-    assert_eq!(bits(&pop.fitness), bits(&fitness));
+    assert_eq!(bits(&pop.objectives), bits(&fitness));
     assert_eq!(bits(&best), bits(&hand_best));
     // with elites kept (and re-evaluated to the same value), the best
     // objective never rises

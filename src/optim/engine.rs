@@ -34,7 +34,7 @@
 //!                 u[j] = repair_eq16(x + step, x, lo[j], hi[j], rng);
 //!             }
 //!             let fu = obj.evaluate(i, u);
-//!             if fu <= pop.fitness[i] {
+//!             if fu <= pop.objectives[i] {
 //!                 pop.set_row(i, u, fu);
 //!             }
 //!         }
@@ -51,7 +51,7 @@
 //! let limits = Limits { g_max: 200, max_evaluations: None, early_stop: None };
 //! let r = engine::search(&OnePlusOne { sigma: 0.1 }, &mut pop, &mut sphere, &mut rng, limits, None)?;
 //! assert_eq!((r.stats.generations, r.stats.evaluations), (200, 800));
-//! assert!(pop.fitness[pop.best()] < 1e-3);
+//! assert!(pop.objectives[pop.best()] < 1e-3);
 //! # Ok::<(), metapf::Error>(())
 //! ```
 
@@ -143,7 +143,7 @@ pub trait Engine: Sync {
     fn start(&self, pop: &SearchPopulation) -> Result<Self::State>;
     /// Generation `G → G+1` on `pop`. Keep every genome inside its row's
     /// box ([`SearchPopulation::bounds`], [`super::repair_gene`]) and
-    /// `fitness[i]` equal to the objective of row `i`.
+    /// `objectives[i]` equal to the objective of row `i`.
     fn step(
         &self,
         state: &mut Self::State,
@@ -262,7 +262,7 @@ pub fn search<E: Engine + ?Sized>(
 ) -> Result<SearchResult<E::Extra>> {
     let mut state = engine.start(pop)?;
     let cost = engine.evaluations_per_generation(pop.np);
-    let mut previous = pop.fitness[pop.best()];
+    let mut previous = pop.objectives[pop.best()];
     let mut stop = StopTracker::new(limits.early_stop, previous);
     let mut stats = SearchStats::default();
     let mut fixed = None;
@@ -280,7 +280,7 @@ pub fn search<E: Engine + ?Sized>(
             }
         }
         stats.generations += 1;
-        let best = pop.fitness[pop.best()];
+        let best = pop.objectives[pop.best()];
         if best < previous {
             stats.last_improvement = stats.generations;
         }

@@ -236,7 +236,7 @@ impl Engine for GaConfig {
         for (k, o) in order.iter_mut().enumerate() {
             *o = k;
         }
-        let fit = &pop.fitness;
+        let fit = &pop.objectives;
         order.sort_unstable_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
         elite.iter_mut().for_each(|e| *e = false);
         for &k in &order[..self.elitism] {
@@ -269,7 +269,7 @@ impl Engine for GaConfig {
         obj.evaluate_rows(next, d, fnext);
         sanitize(fnext);
         std::mem::swap(&mut pop.genomes, next);
-        std::mem::swap(&mut pop.fitness, fnext);
+        std::mem::swap(&mut pop.objectives, fnext);
         Generation::spent(np)
     }
     fn finish(&self, _: Breeding, _: &SearchStats) {}

@@ -183,7 +183,7 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
     let b = pop.best();
     Ok(Minimum {
         x: pop.row(b).iter().map(|&v| c(v)).collect(),
-        value: c(pop.fitness[b]),
+        value: c(pop.objectives[b]),
         evaluations: initial + s.stats.evaluations,
         generations: s.stats.generations,
         trace,

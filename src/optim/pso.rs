@@ -129,7 +129,7 @@ impl Engine for PsoConfig {
     ) -> Generation {
         let (np, d) = (pop.np, pop.d);
         let Swarm { x, v, fx } = swarm;
-        // pop.genomes / pop.fitness hold the personal bests p_i
+        // pop.genomes / pop.objectives hold the personal bests p_i
         let g = pop.best();
         for i in 0..np {
             let (lo, hi) = pop.bounds(i);
@@ -152,8 +152,8 @@ impl Engine for PsoConfig {
         obj.evaluate_rows(x, d, fx);
         sanitize(fx);
         for i in 0..np {
-            if fx[i] <= pop.fitness[i] {
-                pop.fitness[i] = fx[i];
+            if fx[i] <= pop.objectives[i] {
+                pop.objectives[i] = fx[i];
                 pop.genomes[i * d..(i + 1) * d].copy_from_slice(&x[i * d..(i + 1) * d]);
             }
         }

@@ -280,7 +280,7 @@ pub fn run_scoped<S: Engine>(
                     let b = sp.best();
                     let moved = !same(sp.row(b), g);
                     g.copy_from_slice(sp.row(b));
-                    Ok((sp.fitness[b], moved, initial, res.stats, res.extra))
+                    Ok((sp.objectives[b], moved, initial, res.stats, res.extra))
                 })
                 .collect::<Result<Vec<_>>>()?;
             let mut finals = Vec::with_capacity(n);
@@ -313,7 +313,7 @@ pub fn run_scoped<S: Engine>(
                 .count();
             pop.genomes.copy_from_slice(&sp.genomes);
             report.add_search(initial, &res.stats);
-            (sp.fitness, vec![res.extra])
+            (sp.objectives, vec![res.extra])
         }
     };
     pop.objectives.copy_from_slice(&finals);

@@ -26,7 +26,7 @@ pub struct SearchPopulation {
     /// Genomes, row `i` is `genomes[i*D..(i+1)*D]`.
     pub genomes: Vec<f64>,
     /// Objective of each row (`+inf` until evaluated; NaN is stored as `+inf`).
-    pub fitness: Vec<f64>,
+    pub objectives: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
     per_row_bounds: bool,
@@ -110,7 +110,7 @@ impl SearchPopulation {
             np,
             d,
             genomes,
-            fitness: vec![f64::INFINITY; np],
+            objectives: vec![f64::INFINITY; np],
             lower,
             upper,
             per_row_bounds: per_row,
@@ -150,30 +150,26 @@ impl SearchPopulation {
         &self.genomes[i * self.d..(i + 1) * self.d]
     }
 
-    /// Replaces row `i` by `genome` with its objective `fitness` (NaN is
+    /// Replaces row `i` by `genome` with its objective `value` (NaN is
     /// stored as `+inf`).
     #[inline]
-    pub fn set_row(&mut self, i: usize, genome: &[f64], fitness: f64) {
+    pub fn set_row(&mut self, i: usize, genome: &[f64], value: f64) {
         let d = self.d;
         self.genomes[i * d..(i + 1) * d].copy_from_slice(genome);
-        self.fitness[i] = if fitness.is_nan() {
-            f64::INFINITY
-        } else {
-            fitness
-        };
+        self.objectives[i] = if value.is_nan() { f64::INFINITY } else { value };
     }
 
     /// Evaluates every row; returns the number of evaluations (`NP`).
     pub fn evaluate_all(&mut self, obj: &mut Evaluator<'_>) -> usize {
-        obj.evaluate_rows(&self.genomes, self.d, &mut self.fitness);
-        sanitize(&mut self.fitness);
+        obj.evaluate_rows(&self.genomes, self.d, &mut self.objectives);
+        sanitize(&mut self.objectives);
         self.np
     }
 
     /// Index of the row with the lowest objective (ties: lowest index).
     #[inline]
     pub fn best(&self) -> usize {
-        argmin(&self.fitness)
+        argmin(&self.objectives)
     }
 }
 

@@ -67,7 +67,7 @@
 //!                 u[j] = repair_gene(x + t * (b - x) + noise, x, lo[j], hi[j], pop.angles[j], rng);
 //!             }
 //!             let fu = obj.evaluate(i, u);
-//!             if fu <= pop.fitness[i] {
+//!             if fu <= pop.objectives[i] {
 //!                 pop.set_row(i, u, fu);
 //!             }
 //!         }

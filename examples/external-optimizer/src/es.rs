@@ -50,7 +50,7 @@ impl Engine for OnePlusLambda {
         rng: &mut Rng,
     ) -> Generation {
         let p = pop.best();
-        let (parent, f_parent, mut wins) = (pop.row(p).to_vec(), pop.fitness[p], 0);
+        let (parent, f_parent, mut wins) = (pop.row(p).to_vec(), pop.objectives[p], 0);
         let mut child = vec![0.0; pop.d];
         for i in (0..pop.np).filter(|&i| i != p) {
             let (lo, hi) = pop.bounds(i);

@@ -67,7 +67,7 @@ struct EntryMeta {
 /// let limits = Limits { g_max: 300, max_evaluations: None, early_stop: None };
 /// let r = search(&de, &mut pop, &mut Evaluator::new(&mut sphere), &mut rng, limits, None)?;
 /// assert_eq!(r.stats.generations, 300);
-/// assert!(pop.fitness[pop.best()] < 1e-8);
+/// assert!(pop.objectives[pop.best()] < 1e-8);
 /// # Ok::<(), metapf::Error>(())
 /// ```
 #[derive(Debug, Clone)]
@@ -275,7 +275,7 @@ impl DeEngine {
         let mut improved = 0;
         let usage = &mut st.usage;
         for (i, (&fu, &s)) in st.trial_fit.iter().zip(&st.used).enumerate() {
-            let fx = pop.fitness[i];
+            let fx = pop.objectives[i];
             let wins = fu <= fx;
             if in_phase {
                 usage.uses_in_phase[s] += 1;
@@ -288,7 +288,7 @@ impl DeEngine {
             }
             if wins {
                 pop.genomes[i * d..i * d + d].copy_from_slice(&st.trials[i * d..i * d + d]);
-                pop.fitness[i] = fu;
+                pop.objectives[i] = fu;
                 improved += 1;
             }
         }
@@ -326,7 +326,7 @@ impl DeEngine {
         let angles: &[bool] = if has_angles { &pop.angles } else { &[] };
         let ang = &pop.angles[..d];
         let g = &pop.genomes[..np * d];
-        let fit = &pop.fitness[..np];
+        let fit = &pop.objectives[..np];
         let used = &mut st.used[..np];
         let trials = &mut st.trials[..np * d];
         let (entries, metas) = (&self.entries[..], &self.meta[..]);
@@ -360,7 +360,7 @@ impl DeEngine {
             let mut objective = |g: &[f64]| obj.evaluate(i, g);
             let mut ctx = MutationContext {
                 genomes: g,
-                fitness: fit,
+                objectives: fit,
                 d,
                 angles,
                 target: i,
@@ -443,7 +443,7 @@ impl DeEngine {
         for &f in entry.f.values() {
             let mut ctx = MutationContext {
                 genomes: &pop.genomes[..np * d],
-                fitness: &pop.fitness[..np],
+                objectives: &pop.objectives[..np],
                 d,
                 angles,
                 target: 0,

@@ -18,7 +18,7 @@ pub struct MutationContext<'a> {
     /// Genomes of generation `G`, row-major (`NP × D`).
     pub genomes: &'a [f64],
     /// Objective value of each row (`NP`; lower is better).
-    pub fitness: &'a [f64],
+    pub objectives: &'a [f64],
     /// Genome length `D`.
     pub d: usize,
     /// `angles[j]`: dimension `j` is an angle (its differences wrap). May
@@ -63,8 +63,8 @@ impl<'a> MutationContext<'a> {
 
     /// Objective value of `x_rm`.
     #[inline(always)]
-    pub fn fitness_r(&self, m: usize) -> f64 {
-        self.fitness[self.r[m - 1]]
+    pub fn objective_r(&self, m: usize) -> f64 {
+        self.objectives[self.r[m - 1]]
     }
 
     /// The target vector `x_i`.

@@ -44,10 +44,10 @@ impl DifferenceRanking {
     pub fn rank(self, ctx: &mut MutationContext<'_>) -> bool {
         match self {
             Self::PairMean => Self::ldif_is_a(
-                0.5 * (ctx.fitness_r(2) + ctx.fitness_r(3)),
-                0.5 * (ctx.fitness_r(4) + ctx.fitness_r(5)),
+                0.5 * (ctx.objective_r(2) + ctx.objective_r(3)),
+                0.5 * (ctx.objective_r(4) + ctx.objective_r(5)),
             ),
-            Self::Leading => Self::ldif_is_a(ctx.fitness_r(2), ctx.fitness_r(4)),
+            Self::Leading => Self::ldif_is_a(ctx.objective_r(2), ctx.objective_r(4)),
             Self::Literal => {
                 let fa = difference_objective(ctx, 2, 3);
                 let fb = difference_objective(ctx, 4, 5);

@@ -19,10 +19,10 @@ const F: f64 = 0.7;
 /// Rows of the hand-made population: target, best, x_r1 … x_r5.
 const RINDEX: [usize; 5] = [2, 3, 4, 5, 6];
 
-/// A population of rows `[x_i, x_best, x_r1 … x_r5]` with `fitness`.
+/// A population of rows `[x_i, x_best, x_r1 … x_r5]` with `objectives`.
 struct Hand {
     genomes: Vec<f64>,
-    fitness: [f64; 7],
+    objectives: [f64; 7],
     angles: Vec<bool>,
     rng: Rng,
     scratch: [f64; 3],
@@ -35,7 +35,7 @@ impl Hand {
         r.iter().for_each(|row| genomes.extend(row));
         Self {
             genomes,
-            fitness: [0.0; 7],
+            objectives: [0.0; 7],
             angles: angles.to_vec(),
             rng: stream(0, &[]),
             scratch: [0.0; 3],
@@ -51,7 +51,7 @@ impl Hand {
     ) -> ([f64; 3], usize) {
         let mut ctx = MutationContext {
             genomes: &self.genomes,
-            fitness: &self.fitness,
+            objectives: &self.objectives,
             d: 3,
             angles: &self.angles,
             target: 0,
@@ -121,17 +121,17 @@ fn best1_ldif_is_eq18b_ranked_by_the_pair_means() {
     assert_eq!((s.vectors(), s.first_vector()), (4, 2)); // x_r2..x_r5, never x_r1
     let mut h = Hand::new(B, &R, &[]);
     // pair-mean: (f(x_r2) + f(x_r3))/2 = 1.5 against (f(x_r4) + f(x_r5))/2 = 2
-    h.fitness = [0.0, 0.0, 9.0, 1.0, 2.0, 3.0, 1.0];
+    h.objectives = [0.0, 0.0, 9.0, 1.0, 2.0, 3.0, 1.0];
     let (a, spent) = h.mutate(&s, F, None);
     assert_eq!(spent, 0);
-    h.fitness = [0.0, 0.0, 9.0, 3.0, 2.0, 1.0, 1.0]; // 2.5 against 1: d_b
+    h.objectives = [0.0, 0.0, 9.0, 3.0, 2.0, 1.0, 1.0]; // 2.5 against 1: d_b
     let (b, _) = h.mutate(&s, F, None);
     for j in 0..3 {
         assert_relative_eq!(a[j], B[j] + F * (R[1][j] - R[2][j]), epsilon = 1e-12);
         assert_relative_eq!(b[j], B[j] + F * (R[3][j] - R[4][j]), epsilon = 1e-12);
     }
     // leading: f(x_r2) = 3 against f(x_r4) = 1: d_b, whatever the pair means
-    h.fitness = [0.0, 0.0, 9.0, 3.0, 0.0, 1.0, 9.0];
+    h.objectives = [0.0, 0.0, 9.0, 3.0, 0.0, 1.0, 9.0];
     let leading = Best1Ldif {
         ranking: DifferenceRanking::Leading,
     };
@@ -140,7 +140,7 @@ fn best1_ldif_is_eq18b_ranked_by_the_pair_means() {
     let mut r = R;
     r[0] = [99.0; 3];
     let mut h = Hand::new(B, &r, &[]);
-    h.fitness = [0.0, 0.0, 9.0, 1.0, 2.0, 3.0, 1.0];
+    h.objectives = [0.0, 0.0, 9.0, 1.0, 2.0, 3.0, 1.0];
     assert_eq!(h.mutate(&s, F, None).0, a);
 }
 
