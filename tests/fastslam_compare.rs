@@ -76,7 +76,10 @@ fn proposal_narrowing(sim: &SimConfig, seed: u64, events: usize) -> [f64; 3] {
                 if assoc.matched.is_empty() {
                     continue;
                 }
-                let (_, refined) = fs2::refine(p, z, &assoc.matched, &log.r).unwrap();
+                let mut lms = Vec::new();
+                assert!(p.matched_landmarks(&assoc.matched, &mut lms));
+                let (_, refined) =
+                    fs2::refine((p.pose, p.pv), z, &assoc.matched, &lms, &log.r).unwrap();
                 for (i, s) in sum.iter_mut().enumerate() {
                     *s += (refined[(i, i)] / p.pv[(i, i)]).sqrt();
                 }

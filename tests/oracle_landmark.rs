@@ -242,10 +242,14 @@ fn fastslam2_draws_its_pose_from_the_refined_gaussian() {
     for k in 0..DRAWS {
         let mut q = p.clone();
         let mut lin = Vec::new();
+        let mut lms = Vec::new();
+        assert!(q.matched_landmarks(&matched, &mut lms));
         let dlw = propose(
-            &mut q,
+            &mut q.pose,
+            &mut q.pv,
             &z,
             &matched,
+            &lms,
             &r,
             &mut stream(405, &[k as u64]),
             &mut out,

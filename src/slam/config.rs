@@ -4,6 +4,7 @@
 //! read them; neither depends on the other for its configuration.
 
 use super::association::Association;
+use super::fastslam::proposal::PoseProposal;
 use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox};
 use super::store::StoreKind;
 use crate::error::{Error, Result};
@@ -101,6 +102,11 @@ pub struct SlamConfig {
     pub resampler: ResamplerKind,
     /// Data association.
     pub association: Association,
+    /// FastSLAM's pose proposal with `fastslam2` (`proposal = { type = "..." }`,
+    /// any registered [`PoseProposal`], e.g. one of your crate); unset, the
+    /// algorithm's own (FastSLAM 2.0's refined Gaussian; `fastslam1` is
+    /// always the motion model).
+    pub proposal: Option<Box<dyn PoseProposal>>,
     /// The optimiser stage (FastSLAM 2.0): `None` is the plain filter.
     pub optimizer: Option<Box<dyn WeightOptimizer>>,
     /// Landmark storage.
@@ -143,6 +149,7 @@ impl Default for SlamConfig {
             ess_threshold: 0.75,
             resampler: ResamplerKind::Systematic,
             association: Association::Known,
+            proposal: None,
             optimizer: None,
             store: StoreKind::Tree,
             box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,

@@ -3,6 +3,7 @@
 //! the initialisation of a new landmark through the inverse observation.
 
 use super::gauss::log_normal2;
+use crate::slam::log::Measurement;
 use crate::slam::sensor::{
     innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians,
 };
@@ -44,6 +45,33 @@ pub fn feature_log_likelihood(
 ) -> f64 {
     let l = linearise(pose, lm, z, r);
     log_normal2(&l.nu, &l.sf)
+}
+
+/// `Σ log N(νₖ; 0, Sfₖ)` over the re-observed features at `pose`:
+/// measurement `z[matched[k].0]` of landmark `landmarks[k]` (the matched
+/// landmarks in order, before their update), keeping each linearisation in
+/// `lin` (cleared first) for the map update. FastSLAM 1.0's weight increment
+/// and FastSLAM 2.0's `p(z | x)`. NaN when a landmark is missing
+/// (`landmarks` shorter than `matched`).
+pub fn log_likelihood_keep(
+    pose: &Pose,
+    z: &[Measurement],
+    matched: &[(usize, usize)],
+    landmarks: &[Landmark],
+    r: &Matrix2<f64>,
+    lin: &mut Vec<Linearised>,
+) -> f64 {
+    lin.clear();
+    if landmarks.len() < matched.len() {
+        return f64::NAN;
+    }
+    let mut ll = 0.0;
+    for (&(j, _), lm) in matched.iter().zip(landmarks) {
+        let l = linearise(pose, lm, &z[j].z(), r);
+        ll += log_normal2(&l.nu, &l.sf);
+        lin.push(l);
+    }
+    ll
 }
 
 /// `(P + Pᵀ)/2`.

@@ -1,13 +1,10 @@
 //! FastSLAM 1.0 (Montemerlo et al. 2002; Bailey's `fastslam1_sim`): the pose
 //! is sampled from the motion model at every control step, and the weight
-//! increment of an observation is the feature likelihood at that pose.
+//! increment of an observation is the feature likelihood at that pose
+//! ([`super::feature::log_likelihood_keep`]).
 
-use super::feature::Linearised;
-use super::particle::Particle;
 use crate::rng::Rng;
-use crate::slam::log::Measurement;
-use crate::slam::store::LandmarkStore;
-use crate::slam::vehicle::{Control, VehicleModel};
+use crate::slam::vehicle::{Control, Pose, VehicleModel};
 use nalgebra::{Matrix2, Vector2};
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -16,8 +13,8 @@ use rand_distr::StandardNormal;
 /// `u + L n`, `L Lᵀ = Q`, `n ~ N(0, I₂)` (Bailey's `predict` with
 /// `SWITCH_PREDICT_NOISE`).
 #[inline]
-pub fn predict<S: LandmarkStore>(
-    p: &mut Particle<S>,
+pub fn predict(
+    pose: &mut Pose,
     vehicle: &dyn VehicleModel,
     u: &Control,
     dt: f64,
@@ -33,21 +30,7 @@ pub fn predict<S: LandmarkStore>(
         v: u.v + e[0],
         g: u.g + e[1],
     };
-    p.pose = vehicle.predict(&p.pose, &noisy, dt);
-}
-
-/// FastSLAM 1.0's weight increment for one particle:
-/// `Σ log N(νₖ; 0, Hf Pf Hfᵀ + R)` over the re-observed features, at the
-/// particle's (sampled) pose. The pose does not move; the linearisations
-/// are kept in `lin` for the map update.
-pub fn weight<S: LandmarkStore>(
-    p: &Particle<S>,
-    z: &[Measurement],
-    matched: &[(usize, usize)],
-    r: &Matrix2<f64>,
-    lin: &mut Vec<Linearised>,
-) -> f64 {
-    p.log_likelihood_keep(z, matched, r, lin)
+    *pose = vehicle.predict(pose, &noisy, dt);
 }
 
 /// A lower-triangular square root of a symmetric positive semi-definite 2×2

@@ -1,28 +1,28 @@
 //! FastSLAM 2.0's observation-informed proposal (Montemerlo et al. 2003;
 //! Bailey's `sample_proposal`), paper eqs. 6–7.
 
-use super::feature::{Linearised, linearise, symmetrize2};
+use super::feature::{Linearised, linearise, log_likelihood_keep, symmetrize2};
 use super::gauss::{PoseGaussian, symmetrize3};
-use super::particle::Particle;
 use crate::num::wrap_angle;
 use crate::rng::Rng;
 use crate::slam::log::Measurement;
-use crate::slam::store::LandmarkStore;
+use crate::slam::store::Landmark;
 use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
 use nalgebra::{Matrix2, Matrix3};
 
 /// FastSLAM 2.0 prediction (no sampling) with control `c` (from
 /// [`VehicleModel::prepare`]): `Pv ← Gv Pv Gvᵀ + Gu Q Guᵀ`, `xv ← f(xv, u)`.
 #[inline]
-pub fn predict<S: LandmarkStore>(
-    p: &mut Particle<S>,
+pub fn predict(
+    pose: &mut Pose,
+    pv: &mut Matrix3<f64>,
     vehicle: &dyn VehicleModel,
     c: &ControlStep,
     q: &Matrix2<f64>,
 ) {
-    let (next, gv, gu) = vehicle.step(&p.pose, c);
-    p.pv = symmetrize3(&(gv * p.pv * gv.transpose() + gu * q * gu.transpose()));
-    p.pose = next;
+    let (next, gv, gu) = vehicle.step(pose, c);
+    *pv = symmetrize3(&(gv * *pv * gv.transpose() + gu * q * gu.transpose()));
+    *pose = next;
 }
 
 /// The two pose Gaussians of one particle's proposal at one epoch.
@@ -45,20 +45,25 @@ impl Default for ProposalGaussians {
 }
 
 /// Refines the predicted pose Gaussian `(xv, Pv)` with each re-observed
-/// feature in turn, re-linearising at the refined mean each time:
+/// feature in turn (measurement `z[matched[k].0]` of `landmarks[k]`),
+/// re-linearising at the refined mean each time:
 /// `S = Hv Pv Hvᵀ + Sf`, `K = Pv Hvᵀ S⁻¹`, `xv ← xv + K ν`,
 /// `Pv ← (I − K Hv) Pv (I − K Hv)ᵀ + K Sf Kᵀ`. This is the Kalman form of
 /// `Pv ← (Hvᵀ Sf⁻¹ Hv + Pv⁻¹)⁻¹`, `xv ← xv + Pv Hvᵀ Sf⁻¹ ν` (Woodbury),
 /// which needs no `Pv⁻¹` and so also works for a singular `Pv` (e.g. 0).
-pub fn refine<S: LandmarkStore>(
-    p: &Particle<S>,
+/// `None` when a landmark is missing or a covariance is not invertible.
+pub fn refine(
+    prior: (Pose, Matrix3<f64>),
     z: &[Measurement],
     matched: &[(usize, usize)],
+    landmarks: &[Landmark],
     r: &Matrix2<f64>,
 ) -> Option<(Pose, Matrix3<f64>)> {
-    let (mut xv, mut pv) = (p.pose, p.pv);
-    for &(j, key) in matched {
-        let lm = p.map.get(key)?;
+    if landmarks.len() < matched.len() {
+        return None;
+    }
+    let (mut xv, mut pv) = prior;
+    for (&(j, _), lm) in matched.iter().zip(landmarks) {
         let l = linearise(&xv, lm, &z[j].z(), r);
         let s = symmetrize2(&(l.hv * pv * l.hv.transpose() + l.sf));
         let k = pv * l.hv.transpose() * s.try_inverse()?;
@@ -70,46 +75,50 @@ pub fn refine<S: LandmarkStore>(
     Some((xv, pv))
 }
 
-/// FastSLAM 2.0's proposal step for one particle with re-observed features
-/// `matched`: refine, sample the pose from the refined Gaussian (and reset
-/// `Pv` to 0), and return the log-weight increment
+/// FastSLAM 2.0's proposal step for one particle at `(pose, pv)` with
+/// re-observed features `matched` (their landmarks `landmarks`): refine,
+/// sample the pose from the refined Gaussian (and reset `Pv` to 0), and
+/// return the log-weight increment
 /// `log p(z | x) + log N(x; predicted) − log N(x; refined)` with
 /// `p(z | x) = Π N(ν; 0, Hf Pf Hfᵀ + R)` at the sampled pose and `Pf` before
 /// its update (linearisations kept in `lin`). `None` when a covariance is unusable (NaN).
-pub fn propose<S: LandmarkStore>(
-    p: &mut Particle<S>,
+#[allow(clippy::too_many_arguments)]
+pub fn propose(
+    pose: &mut Pose,
+    pv: &mut Matrix3<f64>,
     z: &[Measurement],
     matched: &[(usize, usize)],
+    landmarks: &[Landmark],
     r: &Matrix2<f64>,
     rng: &mut Rng,
     out: &mut ProposalGaussians,
     lin: &mut Vec<Linearised>,
 ) -> Option<f64> {
-    let prior = (p.pose, p.pv);
-    let refined = refine(p, z, matched, r)?;
+    let prior = (*pose, *pv);
+    let refined = refine(prior, z, matched, landmarks, r)?;
     // One jitter scale for both densities, so their ratio is unaffected.
     let scale = prior.1.trace();
     let g_prior = PoseGaussian::new(prior.0, &prior.1, scale)?;
     let g_prop = PoseGaussian::new(refined.0, &refined.1, scale)?;
     let x = g_prop.sample(rng);
-    p.pose = x;
-    p.pv = Matrix3::zeros();
+    *pose = x;
+    *pv = Matrix3::zeros();
     *out = ProposalGaussians {
         prior,
         proposal: refined,
     };
     Some(
-        p.log_likelihood_keep(z, matched, r, lin) + g_prior.log_density(&x)
+        log_likelihood_keep(&x, z, matched, landmarks, r, lin) + g_prior.log_density(&x)
             - g_prop.log_density(&x),
     )
 }
 
 /// The pose draw of an epoch that only sees new features: `x ~ N(xv, Pv)`,
 /// `Pv ← 0`, no weight change.
-pub fn sample_predicted<S: LandmarkStore>(p: &mut Particle<S>, rng: &mut Rng) -> Option<()> {
-    let g = PoseGaussian::new(p.pose, &p.pv, p.pv.trace())?;
-    p.pose = g.sample(rng);
-    p.pv = Matrix3::zeros();
+pub fn sample_predicted(pose: &mut Pose, pv: &mut Matrix3<f64>, rng: &mut Rng) -> Option<()> {
+    let g = PoseGaussian::new(*pose, pv, pv.trace())?;
+    *pose = g.sample(rng);
+    *pv = Matrix3::zeros();
     Some(())
 }
 
@@ -117,6 +126,35 @@ pub fn sample_predicted<S: LandmarkStore>(p: &mut Particle<S>, rng: &mut Rng) ->
 mod tests {
     use super::*;
     use crate::rng::stream;
+    use crate::slam::fastslam::particle::Particle;
+    use crate::slam::store::LandmarkStore;
+
+    /// `refine` from a particle's predicted Gaussian and map.
+    fn refine(
+        p: &Particle<TreeStore>,
+        z: &[Measurement],
+        matched: &[(usize, usize)],
+        r: &Matrix2<f64>,
+    ) -> Option<(Pose, Matrix3<f64>)> {
+        let mut lms = Vec::new();
+        p.matched_landmarks(matched, &mut lms);
+        super::refine((p.pose, p.pv), z, matched, &lms, r)
+    }
+
+    /// `propose` on a particle's pose, covariance and map.
+    fn propose(
+        p: &mut Particle<TreeStore>,
+        z: &[Measurement],
+        matched: &[(usize, usize)],
+        r: &Matrix2<f64>,
+        rng: &mut Rng,
+        out: &mut ProposalGaussians,
+        lin: &mut Vec<Linearised>,
+    ) -> Option<f64> {
+        let mut lms = Vec::new();
+        p.matched_landmarks(matched, &mut lms);
+        super::propose(&mut p.pose, &mut p.pv, z, matched, &lms, r, rng, out, lin)
+    }
     use crate::slam::fastslam::gauss::{log_normal2, pose_delta};
     use crate::slam::sensor::{innovation, observe, observe_jacobians};
     use crate::slam::store::{Landmark, TreeStore};

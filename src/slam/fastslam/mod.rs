@@ -57,12 +57,14 @@ pub mod fs2;
 pub mod gauss;
 pub mod particle;
 pub mod problem;
+pub mod proposal;
 
 /// The reading switches (moved to [`crate::slam::readings`]).
 pub use crate::slam::readings;
 pub use builder::FastSlamBuilder;
 pub use estimate::PoseEstimate;
 pub use particle::Particle;
+pub use proposal::{MotionProposal, PoseProposal, RefinedProposal};
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
@@ -83,30 +85,25 @@ use crate::slam::readings::{
     FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
 };
 use crate::slam::spd::{CHECK_EVERY, check_spd};
-use crate::slam::store::LandmarkStore;
+use crate::slam::store::{Landmark, LandmarkStore};
 use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
-use feature::Linearised;
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
+use proposal::{ControlContext, ObservationContext, Proposed};
 use std::sync::Arc;
 
 /// Per-particle scratch of an observation epoch (buffers reused).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Work {
     pub(crate) assoc: Associated,
-    pub(crate) gaussians: ProposalGaussians,
-    /// Log-weight increment of this epoch.
-    pub(crate) dlw: f64,
-    /// Whether the pose was sampled at this epoch.
-    pub(crate) sampled: bool,
-    /// A covariance could not be factorised (reported after the pass).
-    pub(crate) failed: bool,
+    /// What the proposal left: the weight increment, the Gaussians, the
+    /// linearisations at `lin_pose` (reused by the map update when the
+    /// optimiser left the pose there), whether a covariance failed.
+    pub(crate) out: Proposed,
+    /// The matched landmarks, before the update, for the proposal.
+    pub(crate) landmarks: Vec<Landmark>,
     pub(crate) keys: Vec<(usize, bool)>,
-    /// Linearisations of the re-observed features at `lin_pose` (reused by
-    /// the map update when the optimiser left the pose there).
-    pub(crate) lin: Vec<Linearised>,
-    pub(crate) lin_pose: Pose,
     /// What the association of this slot's particles did over the run.
     pub(crate) counts: AssociationCounts,
 }
@@ -137,7 +134,7 @@ struct Readings {
 
 /// The constants every particle needs in one pass.
 struct Ctx<'a> {
-    algorithm: Algorithm,
+    proposal: &'a dyn PoseProposal,
     vehicle: &'a dyn VehicleModel,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -155,6 +152,7 @@ struct Ctx<'a> {
 #[derive(Debug, Clone)]
 pub struct FastSlam<S: LandmarkStore> {
     algorithm: Algorithm,
+    proposal: Arc<dyn PoseProposal>,
     vehicle: Arc<dyn VehicleModel>,
     q: Matrix2<f64>,
     q_sqrt: Matrix2<f64>,
@@ -207,10 +205,27 @@ impl<S: LandmarkStore> FastSlam<S> {
                 ),
             ));
         }
-        if cfg.optimizer.is_some() && algorithm == Algorithm::FastSlam1 {
+        let proposal: Arc<dyn PoseProposal> = match (&cfg.proposal, algorithm) {
+            (Some(p), Algorithm::FastSlam2) => {
+                p.validate()?;
+                Arc::from(p.clone())
+            }
+            (Some(_), _) => {
+                return Err(Error::config(
+                    "proposal",
+                    "fastslam1 is FastSLAM with the motion-model proposal; a proposal of your choice runs with fastslam2",
+                ));
+            }
+            (None, Algorithm::FastSlam1) => Arc::new(MotionProposal),
+            (None, _) => Arc::new(RefinedProposal),
+        };
+        if cfg.optimizer.is_some() && !proposal.gaussian() {
             return Err(Error::config(
                 "optimizer",
-                "the optimiser stage searches FastSLAM 2.0's proposal box; use fastslam2 (FastSLAM 1.0 has no proposal Gaussian)",
+                format!(
+                    "the optimiser stage searches the box of the proposal's pose Gaussian, and {} has none; use fastslam2",
+                    proposal.name()
+                ),
             ));
         }
         let r_inv = log
@@ -238,6 +253,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         let set = ParticleSet::new(vec![first; n])?;
         Ok(Self {
             algorithm,
+            proposal,
             vehicle: log.vehicle.clone(),
             q: log.q,
             q_sqrt: fs1::sqrt_psd2(&log.q),
@@ -400,8 +416,9 @@ impl<S: LandmarkStore> FastSlam<S> {
             ));
         }
         let vehicle = self.vehicle.clone();
+        let proposal = self.proposal.clone();
         let ctx = Ctx {
-            algorithm: self.algorithm,
+            proposal: &*proposal,
             vehicle: &*vehicle,
             q: self.q,
             q_sqrt: self.q_sqrt,
@@ -448,7 +465,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 if let Some(z) = z {
                     for (j, (p, w)) in ps.iter_mut().zip(ws.iter_mut()).enumerate() {
                         ctx.propose(first + j, p, w, z, obs_event);
-                        if fused && !w.failed {
+                        if fused && !w.out.failed {
                             ctx.update_map(p, w, z);
                         }
                     }
@@ -480,7 +497,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     fn observe_epoch(&mut self, ctx: &Ctx, z: &[Measurement], fused: bool) -> Result<StepReport> {
         let epoch = self.epoch;
         self.epoch += 1;
-        if let Some(i) = self.works.iter().position(|w| w.failed) {
+        if let Some(i) = self.works.iter().position(|w| w.out.failed) {
             return Err(Error::Degenerate {
                 step: self.event as usize,
                 reason: format!("particle {i}: a pose or innovation covariance is not finite"),
@@ -490,7 +507,7 @@ impl<S: LandmarkStore> FastSlam<S> {
         self.base.clear();
         self.base.extend_from_slice(self.set.log_weights());
         for (lw, w) in self.set.log_weights_mut().iter_mut().zip(&self.works) {
-            *lw += w.dlw;
+            *lw += w.out.log_weight;
         }
 
         // 3: the optimiser stage.
@@ -679,12 +696,16 @@ impl Ctx<'_> {
         c: &ControlStep,
         event: u64,
     ) {
-        if self.algorithm == Algorithm::FastSlam1 {
-            let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
-            fs1::predict(p, self.vehicle, &c.u, c.dt, &self.q_sqrt, &mut rng)
-        } else {
-            fs2::predict(p, self.vehicle, c, &self.q)
-        }
+        let step = ControlContext {
+            vehicle: self.vehicle,
+            control: c,
+            q: &self.q,
+            q_sqrt: &self.q_sqrt,
+            seed: self.seed,
+            event,
+            particle: i,
+        };
+        self.proposal.predict(&mut p.pose, &mut p.pv, &step);
     }
 
     /// Steps 1–2 for particle `i` at observation event `event`.
@@ -696,11 +717,10 @@ impl Ctx<'_> {
         z: &[Measurement],
         event: u64,
     ) {
-        w.dlw = 0.0;
-        w.sampled = false;
-        w.failed = false;
-        w.lin.clear();
-        w.gaussians = ProposalGaussians {
+        w.out.log_weight = 0.0;
+        w.out.failed = false;
+        w.out.lin.clear();
+        w.out.gaussians = ProposalGaussians {
             prior: (p.pose, p.pv),
             proposal: (p.pose, p.pv),
         };
@@ -722,42 +742,32 @@ impl Ctx<'_> {
                 &mut w.assoc,
             ),
         }
-        if self.algorithm == Algorithm::FastSlam1 {
-            if !w.assoc.matched.is_empty() {
-                w.dlw = fs1::weight(p, z, &w.assoc.matched, &self.r, &mut w.lin);
-                w.lin_pose = p.pose;
-            }
-            return;
-        }
-        if w.assoc.matched.is_empty() && w.assoc.new.is_empty() {
-            return; // nothing seen: keep accumulating Pv
-        }
-        let mut rng = stream(self.seed, &[purpose::PROPOSE, event, i as u64]);
-        w.sampled = true;
-        if w.assoc.matched.is_empty() {
-            w.failed = fs2::sample_predicted(p, &mut rng).is_none();
-        } else {
-            match fs2::propose(
-                p,
-                z,
-                &w.assoc.matched,
-                &self.r,
-                &mut rng,
-                &mut w.gaussians,
-                &mut w.lin,
-            ) {
-                Some(dlw) => w.dlw = dlw,
-                None => w.failed = true,
-            }
-            w.lin_pose = p.pose;
-        }
+        p.matched_landmarks(&w.assoc.matched, &mut w.landmarks);
+        let obs = ObservationContext {
+            z,
+            matched: &w.assoc.matched,
+            landmarks: &w.landmarks,
+            new_features: w.assoc.new.len(),
+            r: &self.r,
+            seed: self.seed,
+            event,
+            particle: i,
+        };
+        self.proposal
+            .observe(&mut p.pose, &mut p.pv, &obs, &mut w.out);
     }
 
     /// Step 4 for one particle.
     fn update_map<S: LandmarkStore>(&self, p: &mut Particle<S>, w: &mut Work, z: &[Measurement]) {
-        let reuse =
-            p.pose == w.lin_pose && w.lin.len() == w.assoc.matched.len() && w.assoc.distinct_keys();
-        p.update_features(z, &w.assoc.matched, &self.r, reuse.then_some(&w.lin[..]));
+        let reuse = p.pose == w.out.lin_pose
+            && w.out.lin.len() == w.assoc.matched.len()
+            && w.assoc.distinct_keys();
+        p.update_features(
+            z,
+            &w.assoc.matched,
+            &self.r,
+            reuse.then_some(&w.out.lin[..]),
+        );
         let known = matches!(self.association, Association::Known);
         p.add_features(z, &w.assoc.new, &self.r, self.epoch, |j| {
             if known { z[j].id } else { None }

@@ -2,14 +2,12 @@
 //! covariance accumulated since the last observation) and its own map.
 
 use super::feature::{
-    Linearised, feature_log_likelihood, init_landmark, linearise, update_landmark,
-    update_linearised,
+    Linearised, feature_log_likelihood, init_landmark, update_landmark, update_linearised,
 };
-use super::gauss::log_normal2;
 use crate::slam::association::{may_need_pruning, predicted_visible};
 use crate::slam::bound::Bound;
 use crate::slam::log::Measurement;
-use crate::slam::store::LandmarkStore;
+use crate::slam::store::{Landmark, LandmarkStore};
 use crate::slam::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3};
 
@@ -60,31 +58,24 @@ impl<S: LandmarkStore> Particle<S> {
             .sum()
     }
 
-    /// [`Particle::log_likelihood`], keeping each feature's linearisation in
-    /// `lin` (cleared first) for [`Particle::update_features`].
-    pub fn log_likelihood_keep(
-        &self,
-        z: &[Measurement],
-        matched: &[(usize, usize)],
-        r: &Matrix2<f64>,
-        lin: &mut Vec<Linearised>,
-    ) -> f64 {
-        lin.clear();
-        let mut ll = 0.0;
-        for &(j, key) in matched {
-            let Some(lm) = self.map.get(key) else {
-                return f64::NAN;
-            };
-            let l = linearise(&self.pose, lm, &z[j].z(), r);
-            ll += log_normal2(&l.nu, &l.sf);
-            lin.push(l);
+    /// The landmarks of `matched` (`(measurement, key)` pairs) in order,
+    /// copied into `out` (cleared first); false when a key is missing (then
+    /// `out` holds those before it).
+    pub fn matched_landmarks(&self, matched: &[(usize, usize)], out: &mut Vec<Landmark>) -> bool {
+        out.clear();
+        for &(_, key) in matched {
+            match self.map.get(key) {
+                Some(lm) => out.push(*lm),
+                None => return false,
+            }
         }
-        ll
+        true
     }
 
     /// EKF-updates every re-observed feature with the particle's (final)
     /// pose. `lin`, when given, holds the linearisations at exactly this pose
-    /// and map (from [`Particle::log_likelihood_keep`]), which are reused.
+    /// and map (from [`super::feature::log_likelihood_keep`]), which are
+    /// reused.
     pub fn update_features(
         &mut self,
         z: &[Measurement],

@@ -82,19 +82,20 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
         let priors = works
             .iter()
             .map(|w| {
-                let (m, p) = w.gaussians.prior;
+                let (m, p) = w.out.gaussians.prior;
                 PoseGaussian::new(m, &(p + Matrix3::identity() * PRIOR_FLOOR), PRIOR_FLOOR)
             })
             .collect();
         // With `Sf`, each feature's weight matrix is Sf⁻¹ at the sampled pose
         // with Pf before its update (the FastSLAM 2.0 weight's covariance,
-        // kept by the proposal in `Work::lin`, in `matched` order).
+        // kept by the proposal in `Proposed::lin`, in `matched` order).
         let use_sf = fitness != FitnessCovariance::R;
         let sf_norm = if use_sf {
             works
                 .iter()
                 .map(|w| {
-                    w.lin
+                    w.out
+                        .lin
                         .iter()
                         .map(|l| 0.5 * (std::f64::consts::TAU.powi(2) * l.sf.determinant()).ln())
                         .sum()
@@ -115,7 +116,8 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
                         z: z[j].z(),
                         mean: lm.mean,
                         w: if use_sf {
-                            w.lin
+                            w.out
+                                .lin
                                 .get(k)
                                 .and_then(|l| l.sf.try_inverse())
                                 .unwrap_or(Matrix2::repeat(f64::NAN))
@@ -222,7 +224,7 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
             return;
         }
         // A particle that re-observed nothing was drawn from its prediction.
-        let (mean, cov) = self.works[i].gaussians.proposal;
+        let (mean, cov) = self.works[i].out.gaussians.proposal;
         for j in 0..3 {
             let h = self.box_sigmas * cov[(j, j)].max(0.0).sqrt().max(SIGMA_FLOOR);
             lower[j] = mean[j] - h;
