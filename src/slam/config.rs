@@ -180,6 +180,9 @@ impl SlamConfig {
             self.optimizer.as_deref(),
             self.weight_update,
         )?;
+        if let Some(p) = &self.proposal {
+            p.validate()?;
+        }
         if self.causal_every == 0 {
             return Err(Error::config("causal_every", "must be at least 1 scan"));
         }

@@ -68,8 +68,115 @@ fn all_three_run_in_fastslam2_through_paper_repro() {
     ]);
     assert_eq!(code, std::process::ExitCode::SUCCESS);
     let runs = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
-    for name in ["SA-FastSLAM", "DE rand-to-best/2", "(1+7)-ES-FastSLAM"] {
+    for name in ["SA-FastSLAM", "DE rand-to-best/2", "(1+7)-ES-FastSLAM", "Iterated FastSLAM 2.0"] {
         assert!(runs.lines().any(|l| l.contains(name) && l.contains("\"robot_rmse\":")), "{name} missing");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+mod proposal {
+    use external_optimizer::IteratedProposal;
+    use metapf::nalgebra::{Matrix2, Matrix3, Vector2};
+    use metapf::slam::fastslam::fs2::ProposalGaussians;
+    use metapf::slam::fastslam::proposal::{ObservationContext, PoseProposal, Proposed, RefinedProposal};
+    use metapf::slam::log::Measurement;
+    use metapf::slam::sensor::observe;
+    use metapf::slam::store::Landmark;
+    use metapf::slam::vehicle::Pose;
+
+    fn scan(truth: &Pose, lms: &[Landmark]) -> Vec<Measurement> {
+        let z = |(k, lm): (usize, &Landmark)| {
+            let m = observe(truth, &lm.mean);
+            Measurement { range: m[0], bearing: m[1], id: Some(k) }
+        };
+        lms.iter().enumerate().map(z).collect()
+    }
+
+    /// Runs `proposal` on the prior `(x0, p0)` as the filter does: what it leaves.
+    fn run(
+        proposal: &dyn PoseProposal,
+        obs: &ObservationContext<'_>,
+        x0: Pose,
+        p0: Matrix3<f64>,
+    ) -> (Pose, Proposed) {
+        let (mut x, mut p) = (x0, p0);
+        let mut out = Proposed {
+            gaussians: ProposalGaussians { prior: (x0, p0), proposal: (x0, p0) },
+            ..Default::default()
+        };
+        proposal.observe(&mut x, &mut p, obs, &mut out);
+        assert!(!out.failed && p == Matrix3::zeros());
+        (x, out)
+    }
+
+    fn landmark(x: f64, y: f64) -> Landmark {
+        Landmark::new(Vector2::new(x, y), Matrix2::new(0.04, 0.01, 0.01, 0.09), 0)
+    }
+
+    /// With one feature, one joint update is FastSLAM 2.0's sequential refinement: the same
+    /// proposal Gaussian, the same draw from the same stream and the same weight (to rounding).
+    #[test]
+    fn one_iteration_on_one_feature_is_fastslam2s_refinement() {
+        let (x0, p0) =
+            (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
+        let lms = [landmark(8.0, 3.0)];
+        let z = scan(&Pose::new(1.6, -2.7, 0.42), &lms);
+        let r = Matrix2::new(0.01, 0.0, 0.0, 3e-4);
+        let obs = ObservationContext {
+            z: &z,
+            matched: &[(0, 0)],
+            landmarks: &lms,
+            new_features: 0,
+            r: &r,
+            seed: 4,
+            event: 17,
+            particle: 3,
+        };
+        let (xa, a) = run(&IteratedProposal { iterations: 1 }, &obs, x0, p0);
+        let (xb, b) = run(&RefinedProposal, &obs, x0, p0);
+        let (ma, ca) = a.gaussians.proposal;
+        let (mb, cb) = b.gaussians.proposal;
+        assert!((ma - mb).abs().max() < 1e-12 && (ca - cb).abs().max() < 1e-12, "{ma} {ca} vs {mb} {cb}");
+        assert!((xa - xb).abs().max() < 1e-9, "{xa} vs {xb}");
+        assert!((a.log_weight - b.log_weight).abs() < 1e-8, "{} vs {}", a.log_weight, b.log_weight);
+        assert_eq!(a.lin.len(), 1);
+    }
+
+    /// The iterations are Gauss–Newton steps to the mode of prior × linearised likelihood: on a
+    /// near, strongly nonlinear pair of features they converge (one more step moves the mean by
+    /// less than 1e-9), and the converged mean differs from the one-step update.
+    #[test]
+    fn iterations_converge_to_a_fixed_point() {
+        let (x0, p0) =
+            (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
+        let lms = [landmark(3.0, 0.0), landmark(-1.0, 2.0)];
+        let z = scan(&Pose::new(1.6, -2.7, 0.42), &lms);
+        let r = Matrix2::new(0.01, 0.0, 0.0, 3e-4);
+        let obs = ObservationContext {
+            z: &z,
+            matched: &[(0, 0), (1, 1)],
+            landmarks: &lms,
+            new_features: 0,
+            r: &r,
+            seed: 4,
+            event: 17,
+            particle: 3,
+        };
+        let mean = |n| run(&IteratedProposal { iterations: n }, &obs, x0, p0).1.gaussians.proposal.0;
+        let (one, ten, eleven) = (mean(1), mean(10), mean(11));
+        assert!((ten - eleven).abs().max() < 1e-9, "{ten} vs {eleven}");
+        assert!((one - ten).abs().max() > 1e-3, "{one} vs {ten}");
+    }
+
+    #[test]
+    fn a_zero_iteration_count_is_refused_naming_the_field() {
+        let cfg = metapf::slam::config::SlamConfig {
+            proposal: Some(Box::new(IteratedProposal { iterations: 0 })),
+            ..Default::default()
+        };
+        match cfg.validate() {
+            Err(metapf::Error::InvalidConfig { field, .. }) => assert_eq!(field, "proposal.iterations"),
+            other => panic!("{other:?}"),
+        }
+    }
 }

@@ -206,10 +206,7 @@ impl<S: LandmarkStore> FastSlam<S> {
             ));
         }
         let proposal: Arc<dyn PoseProposal> = match (&cfg.proposal, algorithm) {
-            (Some(p), Algorithm::FastSlam2) => {
-                p.validate()?;
-                Arc::from(p.clone())
-            }
+            (Some(p), Algorithm::FastSlam2) => Arc::from(p.clone()),
             (Some(_), _) => {
                 return Err(Error::config(
                     "proposal",

@@ -34,7 +34,6 @@ use serde::{Deserialize, Serialize};
 
 /// One particle's control step, as a proposal sees it.
 #[derive(Debug, Clone, Copy)]
-#[non_exhaustive]
 pub struct ControlContext<'a> {
     /// The motion model.
     pub vehicle: &'a dyn VehicleModel,
@@ -62,9 +61,9 @@ impl ControlContext<'_> {
     }
 }
 
-/// One particle's observation, as a proposal sees it.
+/// One particle's observation, as a proposal sees it (a test of a proposal
+/// builds one from its fields).
 #[derive(Debug, Clone, Copy)]
-#[non_exhaustive]
 pub struct ObservationContext<'a> {
     /// The scan's measurements.
     pub z: &'a [Measurement],
