@@ -1,6 +1,5 @@
 use metapf::nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use metapf::slam::fastslam::feature::linearise;
-use metapf::slam::fastslam::fs2::sample_predicted;
 use metapf::slam::fastslam::gauss::{PoseGaussian, pose_delta, symmetrize3};
 use metapf::slam::fastslam::proposal::{ControlContext, ObservationContext, PoseProposal, Proposed};
 use metapf::slam::vehicle::Pose;
@@ -49,14 +48,10 @@ impl PoseProposal for IteratedProposal {
         obs: &ObservationContext<'_>,
         out: &mut Proposed,
     ) {
-        if obs.matched.is_empty() && obs.new_features == 0 {
+        if obs.without_matches(pose, pv, out) {
             return;
         }
         let mut rng = obs.rng();
-        if obs.matched.is_empty() {
-            out.failed = sample_predicted(pose, pv, &mut rng).is_none();
-            return;
-        }
         let (x0, p0) = (*pose, *pv);
         let scale = p0.trace();
         let gaussians = self.mode(x0, p0, obs).and_then(|(mean, cov)| {

@@ -113,25 +113,32 @@ mod proposal {
         Landmark::new(Vector2::new(x, y), Matrix2::new(0.04, 0.01, 0.01, 0.09), 0)
     }
 
+    /// A wide prior pose Gaussian and the scan of `lms` (keys 0, 1, …) from a pose away from its mean.
+    fn setup(
+        lms: &[Landmark],
+    ) -> ((Pose, Matrix3<f64>), Vec<Measurement>, Vec<(usize, usize)>, Matrix2<f64>) {
+        let prior =
+            (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
+        let matched = (0..lms.len()).map(|k| (k, k)).collect();
+        (prior, scan(&Pose::new(1.6, -2.7, 0.42), lms), matched, Matrix2::new(0.01, 0.0, 0.0, 3e-4))
+    }
+
+    fn context<'a>(
+        z: &'a [Measurement],
+        matched: &'a [(usize, usize)],
+        lms: &'a [Landmark],
+        r: &'a Matrix2<f64>,
+    ) -> ObservationContext<'a> {
+        ObservationContext { z, matched, landmarks: lms, new_features: 0, r, seed: 4, event: 17, particle: 3 }
+    }
+
     /// With one feature, one joint update is FastSLAM 2.0's sequential refinement: the same
     /// proposal Gaussian, the same draw from the same stream and the same weight (to rounding).
     #[test]
     fn one_iteration_on_one_feature_is_fastslam2s_refinement() {
-        let (x0, p0) =
-            (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
         let lms = [landmark(8.0, 3.0)];
-        let z = scan(&Pose::new(1.6, -2.7, 0.42), &lms);
-        let r = Matrix2::new(0.01, 0.0, 0.0, 3e-4);
-        let obs = ObservationContext {
-            z: &z,
-            matched: &[(0, 0)],
-            landmarks: &lms,
-            new_features: 0,
-            r: &r,
-            seed: 4,
-            event: 17,
-            particle: 3,
-        };
+        let ((x0, p0), z, matched, r) = setup(&lms);
+        let obs = context(&z, &matched, &lms, &r);
         let (xa, a) = run(&IteratedProposal { iterations: 1 }, &obs, x0, p0);
         let (xb, b) = run(&RefinedProposal, &obs, x0, p0);
         let (ma, ca) = a.gaussians.proposal;
@@ -147,21 +154,9 @@ mod proposal {
     /// less than 1e-9), and the converged mean differs from the one-step update.
     #[test]
     fn iterations_converge_to_a_fixed_point() {
-        let (x0, p0) =
-            (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
         let lms = [landmark(3.0, 0.0), landmark(-1.0, 2.0)];
-        let z = scan(&Pose::new(1.6, -2.7, 0.42), &lms);
-        let r = Matrix2::new(0.01, 0.0, 0.0, 3e-4);
-        let obs = ObservationContext {
-            z: &z,
-            matched: &[(0, 0), (1, 1)],
-            landmarks: &lms,
-            new_features: 0,
-            r: &r,
-            seed: 4,
-            event: 17,
-            particle: 3,
-        };
+        let ((x0, p0), z, matched, r) = setup(&lms);
+        let obs = context(&z, &matched, &lms, &r);
         let mean = |n| run(&IteratedProposal { iterations: n }, &obs, x0, p0).1.gaussians.proposal.0;
         let (one, ten, eleven) = (mean(1), mean(10), mean(11));
         assert!((ten - eleven).abs().max() < 1e-9, "{ten} vs {eleven}");

@@ -93,6 +93,26 @@ impl ObservationContext<'_> {
         )
     }
 
+    /// A scan without re-observed features, as FastSLAM 2.0 treats it:
+    /// nothing seen leaves the pose Gaussian to accumulate; only new
+    /// features draw the pose from the predicted Gaussian (`Pv ← 0`, no
+    /// weight change; [`fs2::sample_predicted`]). True when the scan had no
+    /// re-observed feature and is done.
+    pub fn without_matches(
+        &self,
+        pose: &mut Pose,
+        pv: &mut Matrix3<f64>,
+        out: &mut Proposed,
+    ) -> bool {
+        if !self.matched.is_empty() {
+            return false;
+        }
+        if self.new_features > 0 {
+            out.failed = fs2::sample_predicted(pose, pv, &mut self.rng()).is_none();
+        }
+        true
+    }
+
     /// `Σ log N(νₖ; 0, Sfₖ)` of the re-observed features at `pose`, the
     /// linearisations kept in `lin` ([`log_likelihood_keep`]).
     pub fn log_likelihood(&self, pose: &Pose, lin: &mut Vec<Linearised>) -> f64 {
@@ -209,14 +229,10 @@ impl PoseProposal for RefinedProposal {
         obs: &ObservationContext<'_>,
         out: &mut Proposed,
     ) {
-        if obs.matched.is_empty() && obs.new_features == 0 {
-            return; // nothing seen: keep accumulating Pv
-        }
-        let mut rng = obs.rng();
-        if obs.matched.is_empty() {
-            out.failed = fs2::sample_predicted(pose, pv, &mut rng).is_none();
+        if obs.without_matches(pose, pv, out) {
             return;
         }
+        let mut rng = obs.rng();
         match fs2::propose(
             pose,
             pv,
