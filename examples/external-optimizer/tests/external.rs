@@ -113,10 +113,11 @@ mod proposal {
         Landmark::new(Vector2::new(x, y), Matrix2::new(0.04, 0.01, 0.01, 0.09), 0)
     }
 
+    /// A prior pose Gaussian, a scan, its matches and `R`.
+    type Setup = ((Pose, Matrix3<f64>), Vec<Measurement>, Vec<(usize, usize)>, Matrix2<f64>);
+
     /// A wide prior pose Gaussian and the scan of `lms` (keys 0, 1, …) from a pose away from its mean.
-    fn setup(
-        lms: &[Landmark],
-    ) -> ((Pose, Matrix3<f64>), Vec<Measurement>, Vec<(usize, usize)>, Matrix2<f64>) {
+    fn setup(lms: &[Landmark]) -> Setup {
         let prior =
             (Pose::new(1.0, -2.0, 0.3), Matrix3::new(0.5, 0.1, 0.02, 0.1, 0.8, -0.03, 0.02, -0.03, 0.02));
         let matched = (0..lms.len()).map(|k| (k, k)).collect();
