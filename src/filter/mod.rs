@@ -17,9 +17,9 @@ use crate::error::{Error, Result};
 use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
 use crate::observe::Observers;
 use crate::optim::{WeightOptimizer, WeightUpdate};
-use crate::particles::{ParticleSet, unique_count};
-use crate::resample::{Resampler, ResamplerKind};
-use crate::rng::{derive_key, purpose, stream};
+use crate::particles::ParticleSet;
+use crate::resample::{ResamplerKind, resample_step};
+use crate::rng::{derive_key, purpose};
 use genome::GenomeStage;
 use propose::StepInput;
 
@@ -298,14 +298,15 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
             });
         }
         // resample
-        let resampled = ess < self.ess_threshold * n as f64;
-        let mut unique = n;
-        if resampled {
-            let mut rng = stream(self.seed, &[purpose::RESAMPLE, t as u64]);
-            self.resampler
-                .resample(&self.weights, n, &mut rng, &mut self.ancestors);
-            unique = unique_count(&self.ancestors, n);
-        }
+        let drawn = resample_step(
+            ess < self.ess_threshold * n as f64,
+            self.resampler,
+            &self.weights,
+            self.seed,
+            t as u64,
+            &mut self.ancestors,
+        );
+        let (resampled, unique) = (drawn.is_some(), drawn.unwrap_or(n));
         let diag = StepReport {
             t,
             reweighted: true,

@@ -111,3 +111,26 @@ impl Resampler for ResamplerKind {
         self.resampler().resample(w, n, rng, out)
     }
 }
+
+/// The resampling step both particle filters share: when `resample` holds
+/// (the filter's rule: `N_eff < ess_threshold · M`, or every epoch), draws
+/// `weights.len()` ancestors from the normalised `weights` by `scheme` with
+/// the random stream `stream(seed, [RESAMPLE, step])` into `ancestors`, and
+/// returns the number of distinct ancestors; `None` when it does not
+/// resample.
+pub fn resample_step(
+    resample: bool,
+    scheme: ResamplerKind,
+    weights: &[f64],
+    seed: u64,
+    step: u64,
+    ancestors: &mut Vec<usize>,
+) -> Option<usize> {
+    if !resample {
+        return None;
+    }
+    let n = weights.len();
+    let mut rng = crate::rng::stream(seed, &[crate::rng::purpose::RESAMPLE, step]);
+    scheme.resample(weights, n, &mut rng, ancestors);
+    Some(crate::particles::unique_count(ancestors, n))
+}

@@ -73,9 +73,8 @@ pub use crate::observe::{History, Observer, StepReport};
 use crate::observe::Observers;
 use crate::optim::{OptimReport, Population, StepContext, WeightOptimizer, WeightUpdate};
 use crate::par::prelude::*;
-use crate::particles::{ParticleSet, unique_count};
-use crate::resample::{Resampler, ResamplerKind};
-use crate::rng::{purpose, stream};
+use crate::particles::ParticleSet;
+use crate::resample::{ResamplerKind, resample_step};
 use crate::slam::association::{
     Associated, Association, AssociationCounts, associate_known, associate_nearest,
 };
@@ -545,14 +544,19 @@ impl<S: LandmarkStore> FastSlam<S> {
             self.set.normalized_weights_into(&mut self.norm_w);
             // N_eff = 1 / Σ wᵢ² of the normalised weights.
             report.ess = 1.0 / self.norm_w.iter().map(|w| w * w).sum::<f64>();
-            if report.ess < self.ess_threshold * n as f64
-                || self.readings.resample == ResampleRule::Always
-            {
-                let mut rng = stream(self.seed, &[purpose::RESAMPLE, self.event]);
-                self.resampler
-                    .resample(&self.norm_w, n, &mut rng, &mut self.ancestors);
+            let rule = report.ess < self.ess_threshold * n as f64
+                || self.readings.resample == ResampleRule::Always;
+            let drawn = resample_step(
+                rule,
+                self.resampler,
+                &self.norm_w,
+                self.seed,
+                self.event,
+                &mut self.ancestors,
+            );
+            if let Some(unique) = drawn {
                 report.resampled = true;
-                report.unique_ancestors = unique_count(&self.ancestors, n);
+                report.unique_ancestors = unique;
             }
         }
         // observers see the weighted set before resampling
