@@ -79,3 +79,49 @@ pub mod purpose {
     /// Simulated data (truth, control and sensor noise).
     pub const DATA: u64 = 5;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `mix64` is SplitMix64's output function: from state 0 SplitMix64 adds
+    /// the golden gamma `0x9e3779b97f4a7c15` and mixes, and its first three
+    /// outputs are the published reference values (Steele, Lea & Flood 2014;
+    /// Vigna's `splitmix64.c`).
+    #[test]
+    fn mix64_is_splitmix64() {
+        let gamma = 0x9e37_79b9_7f4a_7c15_u64;
+        let outputs = [
+            0xe220_a839_7b1d_cdaf,
+            0x6e78_9e6a_a1b9_65f4,
+            0x06c4_5d18_8009_454f,
+        ];
+        for (k, want) in (1..=3u64).zip(outputs) {
+            assert_eq!(mix64(gamma.wrapping_mul(k)), want, "output {k}");
+        }
+    }
+
+    /// Keys are injective in the seed and in each tag: `mix64` and XOR with a
+    /// fixed word are bijections, so two seeds (or two values of one tag)
+    /// never name the same stream. 2^18 values of one tag: a combination
+    /// that kept only about 32 of the 64 bits (an OR or AND in place of the
+    /// XOR) would collide here with probability 1 − e^−8.
+    #[test]
+    fn distinct_seeds_and_tags_give_distinct_keys() {
+        let distinct = |keys: Vec<u64>| {
+            let n = keys.len();
+            let set: std::collections::HashSet<u64> = keys.into_iter().collect();
+            set.len() == n
+        };
+        assert!(distinct((0..4096).map(|s| derive_key(s, &[])).collect()));
+        assert!(distinct(
+            (0..1 << 18).map(|t| derive_key(7, &[t])).collect()
+        ));
+        assert!(distinct(
+            (0..4096).map(|t| derive_key(7, &[3, t])).collect()
+        ));
+        assert!(distinct(
+            (0..4096).map(|t| derive_key(7, &[t, 3])).collect()
+        ));
+    }
+}
