@@ -251,7 +251,7 @@ pub fn run_scoped<S: Engine>(
     let (n, d) = check_shapes(problem, &pop)?;
     let angles: Vec<bool> = (0..d).map(|j| problem.is_angle(j)).collect();
     let mut report = OptimReport::default();
-    let (finals, extras) = match scope {
+    let extras = match scope {
         Scope::PerParticle => {
             let np = engine.population_size();
             engine.check_np(np, "np")?;
@@ -283,15 +283,14 @@ pub fn run_scoped<S: Engine>(
                     Ok((sp.objectives[b], moved, initial, res.stats, res.extra))
                 })
                 .collect::<Result<Vec<_>>>()?;
-            let mut finals = Vec::with_capacity(n);
             let mut extras = Vec::with_capacity(n);
-            for (f, moved, initial, stats, extra) in outcomes {
-                finals.push(f);
+            for ((f, moved, initial, stats, extra), o) in outcomes.into_iter().zip(pop.objectives) {
+                *o = f;
                 report.moved += usize::from(moved);
                 report.add_search(initial, &stats);
                 extras.push(extra);
             }
-            (finals, extras)
+            extras
         }
         Scope::ParticleSet => {
             engine.check_np(n, "scope")?;
@@ -312,11 +311,11 @@ pub fn run_scoped<S: Engine>(
                 .filter(|(a, b)| !same(a, b))
                 .count();
             pop.genomes.copy_from_slice(&sp.genomes);
+            pop.objectives.copy_from_slice(&sp.objectives);
             report.add_search(initial, &res.stats);
-            (sp.objectives, vec![res.extra])
+            vec![res.extra]
         }
     };
-    pop.objectives.copy_from_slice(&finals);
     Ok((report, extras))
 }
 

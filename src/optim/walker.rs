@@ -269,10 +269,8 @@ where
         })
         .collect();
     let mut report = OptimReport::default();
-    for (o, &(f, ..)) in pop.objectives.iter_mut().zip(&outcomes) {
+    for (o, &(f, moved, proposals, evaluations)) in pop.objectives.iter_mut().zip(&outcomes) {
         *o = f;
-    }
-    for &(_, moved, proposals, evaluations) in &outcomes {
         report.moved += usize::from(moved);
         report.generations = report.generations.max(proposals);
         report.evaluations += evaluations;

@@ -1,6 +1,6 @@
 use metapf::nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use metapf::slam::fastslam::feature::linearise;
-use metapf::slam::fastslam::gauss::{PoseGaussian, pose_delta, symmetrize3};
+use metapf::slam::fastslam::gauss::{pose_delta, symmetrize3};
 use metapf::slam::fastslam::proposal::{ControlContext, ObservationContext, PoseProposal, Proposed};
 use metapf::slam::vehicle::Pose;
 use metapf::typetag;
@@ -51,21 +51,10 @@ impl PoseProposal for IteratedProposal {
         if obs.without_matches(pose, pv, out) {
             return;
         }
-        let mut rng = obs.rng();
-        let (x0, p0) = (*pose, *pv);
-        let scale = p0.trace();
-        let gaussians = self.mode(x0, p0, obs).and_then(|(mean, cov)| {
-            out.gaussians.proposal = (mean, cov);
-            Some((PoseGaussian::new(x0, &p0, scale)?, PoseGaussian::new(mean, &cov, scale)?))
-        });
-        let Some((prior, prop)) = gaussians else {
-            out.failed = true;
-            return;
-        };
-        let x = prop.sample(&mut rng);
-        (*pose, *pv) = (x, Matrix3::zeros());
-        out.log_weight = obs.log_likelihood(&x, &mut out.lin) + prior.log_density(&x) - prop.log_density(&x);
-        out.lin_pose = x;
+        match self.mode(*pose, *pv, obs) {
+            Some(proposal) => obs.draw(pose, pv, proposal, out),
+            None => out.failed = true,
+        }
     }
 }
 

@@ -76,12 +76,9 @@ pub fn refine(
 }
 
 /// FastSLAM 2.0's proposal step for one particle at `(pose, pv)` with
-/// re-observed features `matched` (their landmarks `landmarks`): refine,
-/// sample the pose from the refined Gaussian (and reset `Pv` to 0), and
-/// return the log-weight increment
-/// `log p(z | x) + log N(x; predicted) − log N(x; refined)` with
-/// `p(z | x) = Π N(ν; 0, Hf Pf Hfᵀ + R)` at the sampled pose and `Pf` before
-/// its update (linearisations kept in `lin`). `None` when a covariance is unusable (NaN).
+/// re-observed features `matched` (their landmarks `landmarks`): [`refine`],
+/// then [`draw`] from the refined Gaussian. `None` when a covariance is
+/// unusable (NaN).
 #[allow(clippy::too_many_arguments)]
 pub fn propose(
     pose: &mut Pose,
@@ -94,8 +91,32 @@ pub fn propose(
     out: &mut ProposalGaussians,
     lin: &mut Vec<Linearised>,
 ) -> Option<f64> {
+    let refined = refine((*pose, *pv), z, matched, landmarks, r)?;
+    draw(pose, pv, refined, z, matched, landmarks, r, rng, out, lin)
+}
+
+/// Samples the pose from the proposal Gaussian `refined` (and resets `Pv`
+/// to 0), records the predicted and the proposal Gaussians in `out`, and
+/// returns the log-weight increment
+/// `log p(z | x) + log N(x; predicted) − log N(x; refined)` with
+/// `p(z | x) = Π N(ν; 0, Hf Pf Hfᵀ + R)` at the sampled pose and `Pf` before
+/// its update (linearisations kept in `lin`): the weight that keeps the set
+/// properly weighted whatever Gaussian the pose was drawn from. `None` when a
+/// covariance is unusable (NaN); then nothing is changed.
+#[allow(clippy::too_many_arguments)]
+pub fn draw(
+    pose: &mut Pose,
+    pv: &mut Matrix3<f64>,
+    refined: (Pose, Matrix3<f64>),
+    z: &[Measurement],
+    matched: &[(usize, usize)],
+    landmarks: &[Landmark],
+    r: &Matrix2<f64>,
+    rng: &mut Rng,
+    out: &mut ProposalGaussians,
+    lin: &mut Vec<Linearised>,
+) -> Option<f64> {
     let prior = (*pose, *pv);
-    let refined = refine(prior, z, matched, landmarks, r)?;
     // One jitter scale for both densities, so their ratio is unaffected.
     let scale = prior.1.trace();
     let g_prior = PoseGaussian::new(prior.0, &prior.1, scale)?;

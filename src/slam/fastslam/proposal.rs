@@ -113,6 +113,37 @@ impl ObservationContext<'_> {
         true
     }
 
+    /// Draws the pose from the proposal Gaussian `proposal` and weighs it as
+    /// FastSLAM 2.0 does ([`fs2::draw`]: likelihood × predicted density /
+    /// proposal density at the draw), filling `out`; a proposal that
+    /// computes its own Gaussian ends its [`PoseProposal::observe`] here.
+    pub fn draw(
+        &self,
+        pose: &mut Pose,
+        pv: &mut Matrix3<f64>,
+        proposal: (Pose, Matrix3<f64>),
+        out: &mut Proposed,
+    ) {
+        let (z, matched, landmarks, r) = (self.z, self.matched, self.landmarks, self.r);
+        let (gaussians, lin) = (&mut out.gaussians, &mut out.lin);
+        match fs2::draw(
+            pose,
+            pv,
+            proposal,
+            z,
+            matched,
+            landmarks,
+            r,
+            &mut self.rng(),
+            gaussians,
+            lin,
+        ) {
+            Some(dlw) => out.log_weight = dlw,
+            None => out.failed = true,
+        }
+        out.lin_pose = *pose;
+    }
+
     /// `Σ log N(νₖ; 0, Sfₖ)` of the re-observed features at `pose`, the
     /// linearisations kept in `lin` ([`log_likelihood_keep`]).
     pub fn log_likelihood(&self, pose: &Pose, lin: &mut Vec<Linearised>) -> f64 {
@@ -205,7 +236,7 @@ impl PoseProposal for MotionProposal {
 
 /// FastSLAM 2.0 (Montemerlo et al. 2003), paper eqs. 6–7: the predicted
 /// pose Gaussian is refined with each re-observed feature and the pose is
-/// sampled from the result ([`fs2::propose`]); a scan with only new
+/// sampled from the result ([`fs2::refine`], [`ObservationContext::draw`]); a scan with only new
 /// features samples from the predicted Gaussian. Type tag `refined`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RefinedProposal;
@@ -232,21 +263,12 @@ impl PoseProposal for RefinedProposal {
         if obs.without_matches(pose, pv, out) {
             return;
         }
-        let mut rng = obs.rng();
-        match fs2::propose(
-            pose,
-            pv,
-            obs.z,
-            obs.matched,
-            obs.landmarks,
-            obs.r,
-            &mut rng,
-            &mut out.gaussians,
-            &mut out.lin,
-        ) {
-            Some(dlw) => out.log_weight = dlw,
-            None => out.failed = true,
+        match fs2::refine((*pose, *pv), obs.z, obs.matched, obs.landmarks, obs.r) {
+            Some(refined) => obs.draw(pose, pv, refined, out),
+            None => {
+                out.failed = true;
+                out.lin_pose = *pose;
+            }
         }
-        out.lin_pose = *pose;
     }
 }
