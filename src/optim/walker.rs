@@ -4,8 +4,8 @@
 //! serde-able configuration with a `type` tag. There are two ways to write
 //! one; both get the box of each particle, eq. 16 repair (angles
 //! included), evaluation counting, one seeded random stream per particle
-//! (same result for any thread count), the weight update and config
-//! files.
+//! (same result for any thread count), the final objectives from which the
+//! filter stage sets the weights, and config files.
 //!
 //! **A population method** (like DE, PSO, GA) is an
 //! [`Engine`](super::engine::Engine): how one generation `G → G+1` changes
