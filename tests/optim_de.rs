@@ -749,3 +749,108 @@ fn builtin_strategies_called_statically_equal_the_trait_object_path() {
         );
     }
 }
+
+/// A strategy behind a wrapper that asks for whole generations
+/// ([`MutationStrategy::by_generation`]) and mutates through the default
+/// [`MutationStrategy::mutate_generation`], recording what it was handed.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct WholeGeneration(Box<dyn MutationStrategy>);
+
+#[typetag::serde(name = "test/whole-generation")]
+impl MutationStrategy for WholeGeneration {
+    fn name(&self) -> String {
+        self.0.name()
+    }
+    fn vectors(&self) -> usize {
+        self.0.vectors()
+    }
+    fn first_vector(&self) -> usize {
+        self.0.first_vector()
+    }
+    fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]) {
+        self.0.mutate(ctx, out)
+    }
+    fn by_generation(&self) -> bool {
+        true
+    }
+    fn mutate_generation(&self, ctx: &mut GenerationContext<'_>, out: &mut [f64]) {
+        let np = ctx.objectives.len();
+        assert!(
+            ctx.targets.windows(2).all(|w| w[0] < w[1]),
+            "targets ascending"
+        );
+        let first = self.first_vector() - 1;
+        for (q, &i) in ctx.targets.iter().enumerate() {
+            let r = &ctx.r[q * ctx.width + first..q * ctx.width + first + self.vectors()];
+            assert!(r.iter().all(|&k| k != i && k < np), "{r:?} for target {i}");
+            for a in 0..r.len() {
+                assert!(r[a + 1..].iter().all(|&b| b != r[a]), "{r:?} distinct");
+            }
+        }
+        let d = ctx.d;
+        let mut scratch = vec![0.0; 2 * d];
+        for q in 0..ctx.targets.len() {
+            let mut c = ctx.target(q, &mut scratch);
+            self.0.mutate(&mut c, &mut out[q * d..q * d + d]);
+        }
+    }
+}
+
+/// With `D = 1`, `CR = 1` and mutants that never leave the box, the trial
+/// makes no draw after the mutant, so a by-generation strategy's run must
+/// equal the per-target run to the bit: the engine handed every target its
+/// own indices and `F`, and put every mutant in its own row.
+#[test]
+fn a_by_generation_strategy_gets_each_targets_indices_and_f() {
+    for s in builtin() {
+        let run = |strategy: Box<dyn MutationStrategy>| {
+            let mut rng = stream(8, &[1]);
+            let genomes: Vec<f64> = (0..12).map(|k| (k as f64 - 5.5) * 0.01).collect();
+            let mut pop =
+                SearchPopulation::from_genomes(genomes, vec![-100.0], vec![100.0], &[false])
+                    .unwrap();
+            let mut obj = |_: usize, g: &[f64]| (g[0] - 0.3).powi(2);
+            pop.evaluate_all(&mut Evaluator::new(&mut obj));
+            let entry = StrategyEntry {
+                strategy,
+                f: Param::Pool(vec![0.2, 0.5, 0.8]),
+                cr: Param::Fixed(1.0),
+            };
+            let eng = DeEngine::new(vec![entry], 12, StrategyPlan::Fixed(0)).unwrap();
+            let mut st = eng.state(12, 1).unwrap();
+            for _ in 0..20 {
+                eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut obj), &mut rng);
+            }
+            let bits: Vec<u64> = pop.genomes.iter().map(|v| v.to_bits()).collect();
+            (bits, rng.random::<u64>())
+        };
+        if s.evaluations_per_mutant() > 0 {
+            continue;
+        }
+        let direct = run(s.clone());
+        let whole = run(Box::new(WholeGeneration(s.clone())));
+        assert_eq!(direct, whole, "{}", s.name());
+    }
+}
+
+/// In MDE's uniform phase a by-generation strategy beside per-target ones
+/// gets exactly the targets that drew it; the run is reproducible and
+/// every trial stays in its box.
+#[test]
+fn a_by_generation_strategy_beside_per_target_ones() {
+    let run = || {
+        let entries = vec![
+            StrategyEntry::new(Rand1 {}, 0.5, 0.9),
+            StrategyEntry::new(WholeGeneration(Box::new(Best2 {})), 0.5, 0.9),
+            StrategyEntry::new(CurrentToBest1 {}, 0.5, 0.9),
+        ];
+        run_plan(&entries, StrategyPlan::Uniform, 3, 30)
+    };
+    let (g, f, usage, next) = run();
+    assert_eq!((g.clone(), f.clone(), usage.clone(), next), run());
+    assert!(g.iter().all(|&b| {
+        let v = f64::from_bits(b);
+        (-PI..=PI).contains(&v) || (-2.0..=3.0).contains(&v)
+    }));
+    assert!(f.iter().all(|&b| f64::from_bits(b).is_finite()));
+}

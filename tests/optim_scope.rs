@@ -11,7 +11,9 @@ use metapf::optim::demc::DeMcConfig;
 use metapf::optim::ga::{Crossover, GaConfig};
 use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
-    GenomeProblem, Scope, WeightOptimizer, WeightUpdate, minimize, objective::Sphere, presets,
+    GenomeProblem, Scope, WeightOptimizer, WeightUpdate, minimize, minimize_batch,
+    objective::{Objective, Rastrigin, Sphere},
+    presets,
 };
 use metapf::rng::stream;
 use optim_common::{Bowls, Outcome, run_once, run_once_with};
@@ -262,6 +264,29 @@ fn pso_and_ga_minimise_plain_functions() {
     };
     let m = minimize(&sbx, &Sphere, &[(-5.0, 5.0); 5], 1, 40_000).unwrap();
     assert!(m.value < 1e-2, "GA/SBX {}", m.value);
+}
+
+#[test]
+fn a_batch_objective_gives_the_same_search_with_one_call_per_generation() {
+    for o in optimisers() {
+        let bounds = [(-5.12, 5.12); 4];
+        let one = minimize(o.as_ref(), &Rastrigin, &bounds, 11, 3_000).unwrap();
+        let (mut calls, mut rows) = (0, 0);
+        let batch = |g: &[f64], d: usize, out: &mut [f64]| {
+            assert_eq!(g.len(), out.len() * d);
+            calls += 1;
+            rows += out.len();
+            for (x, v) in g.chunks_exact(d).zip(out.iter_mut()) {
+                *v = Objective::<f64>::value(&Rastrigin, x);
+            }
+        };
+        let many = minimize_batch(o.as_ref(), batch, &bounds, 11, 3_000).unwrap();
+        assert_eq!(one, many, "{}", o.name());
+        // every evaluation passed through the batch function, and a
+        // generation (the initial population too) is one call
+        assert_eq!(rows, many.evaluations, "{}", o.name());
+        assert_eq!(calls, many.generations + 1, "{}", o.name());
+    }
 }
 
 #[test]

@@ -14,7 +14,7 @@ pub use crate::observe::{History, Observer, StepReport};
 pub use settings::FilterSettings;
 
 use crate::error::{Error, Result};
-use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel};
+use crate::model::{Bootstrap, GenomeModel, Observation, Proposal, StateModel, WholeSet};
 use crate::observe::Observers;
 use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::particles::ParticleSet;
@@ -264,9 +264,35 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
         };
         let mut states = std::mem::take(&mut self.spare_states);
         let mut lw = std::mem::take(&mut self.spare_log_weights);
-        match &self.particles {
-            None => input.initial(n, &mut states, &mut lw),
-            Some(p) => input.propose(p.states(), p.log_weights(), &mut states, &mut lw),
+        let prev = self
+            .particles
+            .as_ref()
+            .map(|p| (p.states(), p.log_weights()));
+        let set = WholeSet {
+            t,
+            n,
+            prev,
+            y,
+            key: input.key,
+        };
+        match self.proposal.propose_set(model, set, &mut states, &mut lw) {
+            Some(done) => {
+                done?;
+                if states.len() != n || lw.len() != n {
+                    return Err(Error::input(
+                        format!("the proposal at step {t}"),
+                        format!(
+                            "returned {} states and {} log-weights for {n} particles",
+                            states.len(),
+                            lw.len()
+                        ),
+                    ));
+                }
+            }
+            None => match &self.particles {
+                None => input.initial(n, &mut states, &mut lw),
+                Some(p) => input.propose(p.states(), p.log_weights(), &mut states, &mut lw),
+            },
         }
         let mut set = ParticleSet::with_log_weights(states, lw)?;
         // optimise

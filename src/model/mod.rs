@@ -10,7 +10,7 @@
 pub mod library;
 mod proposal;
 
-pub use proposal::{Bootstrap, Proposal};
+pub use proposal::{Bootstrap, Proposal, WholeSet};
 
 use crate::rng::Rng;
 

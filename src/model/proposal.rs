@@ -21,6 +21,44 @@ pub trait Proposal<M: StateModel>: Sync {
         y: &M::Obs,
         rng: &mut Rng,
     ) -> (M::State, f64);
+
+    /// Draws and weighs the whole particle set in one call, for a proposal
+    /// backed by a vectorised model (e.g. numpy arrays behind a Python
+    /// model): `Some(result)` replaces the per-particle calls of
+    /// [`Proposal::initial`] and [`Proposal::propose`] for this step. The
+    /// proposal fills `states` and `lw` with `set.n` particles and their
+    /// log-weights `prev_lw_i + correction + log p(y_t | x_t^i)` (at the
+    /// first step `-ln N + …`), drawing only from `set.key`, so that the
+    /// step depends on the seed alone. An error leaves the filter as it was
+    /// before the step. `None` (the default): the filter calls the
+    /// per-particle methods, in parallel.
+    fn propose_set(
+        &self,
+        _model: &M,
+        _set: WholeSet<'_, M>,
+        _states: &mut Vec<M::State>,
+        _lw: &mut Vec<f64>,
+    ) -> Option<crate::Result<()>> {
+        None
+    }
+}
+
+/// What [`Proposal::propose_set`] sees of one step.
+#[derive(Debug)]
+pub struct WholeSet<'a, M: StateModel> {
+    /// The step (`0`: draw `x_0`).
+    pub t: usize,
+    /// Particles.
+    pub n: usize,
+    /// The previous states and their (normalised) log-weights; `None` at
+    /// the first step.
+    pub prev: Option<(&'a [M::State], &'a [f64])>,
+    /// The observation `y_t`.
+    pub y: &'a M::Obs,
+    /// The step's key, `derive_key(seed, [PROPOSE, t])`: every draw of the
+    /// step comes from it (e.g. `from_key(key)`, or a seed handed to
+    /// another language's generator).
+    pub key: u64,
 }
 
 /// The bootstrap proposal: `x_t` from the transition, correction 0.

@@ -51,13 +51,13 @@ pub mod testing;
 pub mod walker;
 
 pub use engine::{EarlyStop, Engine, Generation, Limits, SearchResult, SearchStats};
-pub use objective::{Minimum, minimize};
+pub use objective::{Minimum, minimize, minimize_batch};
 pub use param::Param;
 pub use report::{OptimReport, Termination};
 pub use scope::{RunSettings, Scope, SearchSummary, Searcher, run_scoped};
 pub use search::{
-    Evaluator, SearchPopulation, below, clamp_gene, diff, repair_eq16, repair_gene, repair_keeps,
-    sanitize, store_gene, unwrap_to_box,
+    Batch, Evaluator, SearchPopulation, below, clamp_gene, diff, repair_eq16, repair_gene,
+    repair_keeps, sanitize, store_gene, unwrap_to_box,
 };
 pub use walker::{Walker, per_particle};
 

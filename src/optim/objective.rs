@@ -9,7 +9,7 @@
 //! asked for).
 
 use super::WeightOptimizer;
-use super::search::{Evaluator, SearchPopulation};
+use super::search::{Batch, Evaluator, SearchPopulation};
 use crate::error::{Error, Result};
 use crate::rng::{purpose, stream};
 use num_traits::Float;
@@ -136,6 +136,89 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
     seed: u64,
     budget: usize,
 ) -> Result<Minimum<F>> {
+    let as_f64 = |v: F| v.to_f64().unwrap_or(f64::NAN);
+    let lower: Vec<f64> = bounds.iter().map(|b| as_f64(b.0)).collect();
+    let upper: Vec<f64> = bounds.iter().map(|b| as_f64(b.1)).collect();
+    let mut scratch: Vec<F> = vec![F::zero(); bounds.len()];
+    let mut value = |_: usize, g: &[f64]| -> f64 {
+        for (s, &v) in scratch.iter_mut().zip(g) {
+            *s = c(v);
+        }
+        as_f64(objective.value(&scratch))
+    };
+    let m = search_box(
+        optimizer,
+        &lower,
+        &upper,
+        &mut Evaluator::new(&mut value),
+        seed,
+        budget,
+    )?;
+    Ok(Minimum {
+        x: m.x.into_iter().map(c).collect(),
+        value: c(m.value),
+        evaluations: m.evaluations,
+        generations: m.generations,
+        trace: m.trace,
+        strategy: m.strategy,
+        selected_at: m.selected_at,
+    })
+}
+
+/// [`minimize`] with an objective that takes a whole block of genomes at
+/// once: `objective(genomes, d, out)` writes the values of the
+/// `out.len()` rows of `genomes` (row-major, `d` per row) into `out`. A
+/// generation is one call (the initial population another), so an
+/// objective in a vectorised language pays its call overhead once per
+/// generation. Same search, to the bit, as [`minimize`] with the same
+/// values.
+///
+/// ```
+/// use metapf::optim::{minimize_batch, presets};
+/// let mut de = presets::de_fastslam();
+/// de.np = 20;
+/// de.g_max = 10_000;
+/// let mut calls = 0;
+/// let mut sphere = |g: &[f64], d: usize, out: &mut [f64]| {
+///     calls += 1;
+///     for (row, o) in g.chunks_exact(d).zip(out.iter_mut()) {
+///         *o = row.iter().map(|v| v * v).sum();
+///     }
+/// };
+/// let m = minimize_batch(&de, &mut sphere, &[(-5.0, 5.0); 4], 7, 20_000)?;
+/// assert!(m.value < 1e-6);
+/// assert!(calls <= 20_000 / 20);
+/// # Ok::<(), metapf::Error>(())
+/// ```
+pub fn minimize_batch<B: FnMut(&[f64], usize, &mut [f64])>(
+    optimizer: &dyn WeightOptimizer,
+    objective: B,
+    bounds: &[(f64, f64)],
+    seed: u64,
+    budget: usize,
+) -> Result<Minimum<f64>> {
+    let lower: Vec<f64> = bounds.iter().map(|b| b.0).collect();
+    let upper: Vec<f64> = bounds.iter().map(|b| b.1).collect();
+    let mut batch = Batch(objective);
+    search_box(
+        optimizer,
+        &lower,
+        &upper,
+        &mut Evaluator::batch(&mut batch),
+        seed,
+        budget,
+    )
+}
+
+/// The search behind [`minimize`] and [`minimize_batch`].
+fn search_box(
+    optimizer: &dyn WeightOptimizer,
+    lower: &[f64],
+    upper: &[f64],
+    eval: &mut Evaluator<'_>,
+    seed: u64,
+    budget: usize,
+) -> Result<Minimum<f64>> {
     optimizer.validate()?;
     let optimizer = optimizer.searcher().ok_or_else(|| {
         Error::config(
@@ -146,18 +229,10 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
             ),
         )
     })?;
-    let d = bounds.len();
+    let d = lower.len();
     if d == 0 {
         return Err(Error::input("bounds", "no dimension given"));
     }
-    let lower: Vec<f64> = bounds
-        .iter()
-        .map(|b| b.0.to_f64().unwrap_or(f64::NAN))
-        .collect();
-    let upper: Vec<f64> = bounds
-        .iter()
-        .map(|b| b.1.to_f64().unwrap_or(f64::NAN))
-        .collect();
     let np = optimizer.population_size();
     if budget < np {
         return Err(Error::config(
@@ -166,24 +241,16 @@ pub fn minimize<F: Float, O: Objective<F> + ?Sized>(
         ));
     }
     let mut rng = stream(seed, &[purpose::OPTIMISE]);
-    let mut pop = SearchPopulation::uniform(&lower, &upper, np, &vec![false; d], &mut rng)?;
-    let mut scratch: Vec<F> = vec![F::zero(); d];
-    let mut value = |_: usize, g: &[f64]| -> f64 {
-        for (s, &v) in scratch.iter_mut().zip(g) {
-            *s = c(v);
-        }
-        objective.value(&scratch).to_f64().unwrap_or(f64::NAN)
-    };
-    let mut eval = Evaluator::new(&mut value);
-    let initial = pop.evaluate_all(&mut eval);
+    let mut pop = SearchPopulation::uniform(lower, upper, np, &vec![false; d], &mut rng)?;
+    let initial = pop.evaluate_all(eval);
     let mut limits = optimizer.limits();
     limits.max_evaluations = Some(budget - initial);
     let mut trace = Vec::with_capacity(limits.g_max.min(budget / np.max(1) + 1));
-    let s = optimizer.search(&mut pop, &mut eval, &mut rng, limits, Some(&mut trace))?;
+    let s = optimizer.search(&mut pop, eval, &mut rng, limits, Some(&mut trace))?;
     let b = pop.best();
     Ok(Minimum {
-        x: pop.row(b).iter().map(|&v| c(v)).collect(),
-        value: c(pop.objectives[b]),
+        x: pop.row(b).to_vec(),
+        value: pop.objectives[b],
         evaluations: initial + s.stats.evaluations,
         generations: s.stats.generations,
         trace,

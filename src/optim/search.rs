@@ -229,6 +229,16 @@ impl<'a> Evaluator<'a> {
         Self { inner: f }
     }
 
+    /// An evaluator that calls `f(genomes, d, out)` once for a whole block
+    /// of rows (`out.len()` rows of `d` values, row-major), e.g. a
+    /// vectorised objective in another language: an engine's generation is
+    /// one call, a single genome a call with one row. Gives the same
+    /// values, hence the same search, as [`Evaluator::new`] with the same
+    /// function row by row.
+    pub fn batch<F: FnMut(&[f64], usize, &mut [f64])>(f: &'a mut Batch<F>) -> Self {
+        Self { inner: f }
+    }
+
     fn of(inner: &'a mut (dyn Evaluate + 'a)) -> Self {
         Self { inner }
     }
@@ -255,6 +265,22 @@ trait Evaluate {
         for (r, (g, o)) in genomes.chunks_exact(d).zip(out.iter_mut()).enumerate() {
             *o = self.one(r, g);
         }
+    }
+}
+
+/// A block objective for [`Evaluator::batch`]: `Batch(f)` with
+/// `f(genomes, d, out)`.
+#[derive(Debug)]
+pub struct Batch<F>(pub F);
+
+impl<F: FnMut(&[f64], usize, &mut [f64])> Evaluate for Batch<F> {
+    fn one(&mut self, _row: usize, genome: &[f64]) -> f64 {
+        let mut v = [f64::NAN];
+        (self.0)(genome, genome.len(), &mut v);
+        v[0]
+    }
+    fn rows(&mut self, genomes: &[f64], d: usize, out: &mut [f64]) {
+        (self.0)(&genomes[..out.len() * d], d, out)
     }
 }
 

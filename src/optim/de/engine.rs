@@ -12,7 +12,7 @@
 
 use super::StrategyEntry;
 use super::selection::{StrategyPlan, StrategyUsage};
-use super::strategy::{Builtin, MutationContext};
+use super::strategy::{Builtin, GenerationContext, MutationContext};
 use crate::error::{Error, Result};
 use crate::optim::engine::{Engine, Generation, SearchStats};
 use crate::optim::search::{
@@ -32,6 +32,8 @@ struct EntryMeta {
     extra: usize,
     /// The strategy by value when it is a built-in one (called statically).
     builtin: Option<Builtin>,
+    /// The strategy mutates a whole generation in one call.
+    by_generation: bool,
 }
 
 /// The DE engine (an [`Engine`]): the strategy entries, the plan that says
@@ -96,6 +98,22 @@ pub struct DeState {
     generation: usize,
     /// The strategy of the fixed point the last generation reached.
     locked: Option<usize>,
+    /// Targets of by-generation strategies, deferred to after the
+    /// generation's draws (empty unless such a strategy is in use).
+    deferred: Deferred,
+}
+
+/// The targets whose mutants a by-generation strategy makes in one call
+/// ([`super::strategy::MutationStrategy::by_generation`]): for each, its
+/// row, strategy, `F`, `CR` and random-vector slots.
+#[derive(Debug, Clone, Default)]
+struct Deferred {
+    targets: Vec<usize>,
+    strategy: Vec<usize>,
+    f: Vec<f64>,
+    cr: Vec<f64>,
+    r: Vec<usize>,
+    mutants: Vec<f64>,
 }
 
 impl DeState {
@@ -133,6 +151,7 @@ impl DeEngine {
                 skip: e.strategy.first_vector().saturating_sub(1),
                 extra: e.strategy.evaluations_per_mutant(),
                 builtin: e.strategy.builtin(),
+                by_generation: e.strategy.by_generation(),
             })
             .collect::<Vec<_>>();
         let slots = meta.iter().map(|m| m.skip + m.vectors).max().unwrap_or(0);
@@ -176,6 +195,7 @@ impl DeEngine {
             usage: StrategyUsage::new(self.entries.len()),
             generation: 0,
             locked: None,
+            deferred: Deferred::default(),
         })
     }
 
@@ -332,6 +352,9 @@ impl DeEngine {
         let (entries, metas) = (&self.entries[..], &self.meta[..]);
         let (slots, scratch) = (&mut st.r[..], &mut st.scratch[..d]);
         let shared_box = pop.shared_bounds();
+        let slot_width = self.slots;
+        let deferred = &mut st.deferred;
+        deferred.targets.clear();
         for i in 0..np {
             let s = match fixed {
                 Some(s) => s,
@@ -356,6 +379,11 @@ impl DeEngine {
             }
             let f = entry.f.draw(rng);
             let cr = entry.cr.draw(rng);
+            if meta.by_generation {
+                // mutated, crossed and repaired after the loop, in one call
+                defer(deferred, i, s, f, cr, r, slot_width);
+                continue;
+            }
             let u = &mut trials[i * d..i * d + d];
             let mut objective = |g: &[f64]| obj.evaluate(i, g);
             let mut ctx = MutationContext {
@@ -383,19 +411,86 @@ impl DeEngine {
             // bound repair of the mutant genes toward the target (a gene
             // taken from the target is the target's own value), the heading
             // included: relative to its box centre, wrapped when stored
-            let j_rand = if d > 1 { below(rng, d) } else { 0 };
-            let all = cr >= 1.0;
             let (lo, hi) = shared_box.unwrap_or_else(|| pop.bounds(i));
-            let (lo, hi) = (&lo[..d], &hi[..d]);
-            for j in 0..d {
-                if !all && j != j_rand && rng.random::<f64>() > cr {
-                    u[j] = x[j];
-                } else {
-                    u[j] = repair_gene(u[j], x[j], lo[j], hi[j], has_angles && ang[j], rng);
-                }
-            }
+            cross_and_repair(u, x, &lo[..d], &hi[..d], ang, has_angles, cr, rng);
+        }
+        if !deferred.targets.is_empty() {
+            self.by_generation(deferred, pop, trials, angles, best, slot_width, rng);
         }
         evaluations
+    }
+
+    /// The deferred targets of by-generation strategies: each strategy's
+    /// mutants in one call (strategies in entry order), then eq. 15 and
+    /// eq. 16 for each target in row order.
+    #[allow(clippy::too_many_arguments)]
+    fn by_generation(
+        &self,
+        deferred: &mut Deferred,
+        pop: &SearchPopulation,
+        trials: &mut [f64],
+        angles: &[bool],
+        best: usize,
+        slot_width: usize,
+        rng: &mut Rng,
+    ) {
+        let (np, d) = (pop.np, pop.d);
+        let g = &pop.genomes[..np * d];
+        let mut rows = Vec::new();
+        for (s, entry) in self.entries.iter().enumerate() {
+            if !self.meta[s].by_generation || !deferred.strategy.contains(&s) {
+                continue;
+            }
+            rows.clear();
+            rows.extend((0..deferred.targets.len()).filter(|&k| deferred.strategy[k] == s));
+            let targets: Vec<usize> = rows.iter().map(|&k| deferred.targets[k]).collect();
+            let r: Vec<usize> = rows
+                .iter()
+                .flat_map(|&k| {
+                    deferred.r[k * slot_width..(k + 1) * slot_width]
+                        .iter()
+                        .copied()
+                })
+                .collect();
+            let f: Vec<f64> = rows.iter().map(|&k| deferred.f[k]).collect();
+            deferred.mutants.clear();
+            deferred.mutants.resize(targets.len() * d, 0.0);
+            let mut ctx = GenerationContext {
+                genomes: g,
+                objectives: &pop.objectives[..np],
+                d,
+                angles,
+                best,
+                targets: &targets,
+                r: &r,
+                width: slot_width,
+                f: &f,
+                rng,
+            };
+            entry
+                .strategy
+                .mutate_generation(&mut ctx, &mut deferred.mutants);
+            for (q, &i) in targets.iter().enumerate() {
+                trials[i * d..i * d + d].copy_from_slice(&deferred.mutants[q * d..q * d + d]);
+            }
+        }
+        let has_angles = !angles.is_empty();
+        let shared_box = pop.shared_bounds();
+        for (k, &i) in deferred.targets.iter().enumerate() {
+            let (lo, hi) = shared_box.unwrap_or_else(|| pop.bounds(i));
+            let u = &mut trials[i * d..i * d + d];
+            let x = &g[i * d..i * d + d];
+            cross_and_repair(
+                u,
+                x,
+                &lo[..d],
+                &hi[..d],
+                &pop.angles[..d],
+                has_angles,
+                deferred.cr[k],
+                rng,
+            );
+        }
     }
 
     /// When `pop` is a fixed point of every later generation (see
@@ -462,6 +557,52 @@ impl DeEngine {
         }
         Some((s, np * (1 + meta.extra)))
     }
+}
+
+/// Eq. 15, binomial crossover (gene `j_rand` always from the mutant; with
+/// `CR >= 1` every gene, without draws), then eq. 16 on the genes taken
+/// from the mutant: repair toward the target (a gene taken from the target
+/// is the target's own value), the heading relative to its box centre,
+/// wrapped when stored.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn cross_and_repair(
+    u: &mut [f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    ang: &[bool],
+    has_angles: bool,
+    cr: f64,
+    rng: &mut Rng,
+) {
+    let d = u.len();
+    let j_rand = if d > 1 { below(rng, d) } else { 0 };
+    let all = cr >= 1.0;
+    for j in 0..d {
+        if !all && j != j_rand && rng.random::<f64>() > cr {
+            u[j] = x[j];
+        } else {
+            u[j] = repair_gene(u[j], x[j], lo[j], hi[j], has_angles && ang[j], rng);
+        }
+    }
+}
+
+/// Records target `i` for its by-generation strategy `s`.
+#[cold]
+fn defer(q: &mut Deferred, i: usize, s: usize, f: f64, cr: f64, r: &[usize], width: usize) {
+    if q.targets.is_empty() {
+        q.strategy.clear();
+        q.f.clear();
+        q.cr.clear();
+        q.r.clear();
+    }
+    q.targets.push(i);
+    q.strategy.push(s);
+    q.f.push(f);
+    q.cr.push(cr);
+    q.r.extend_from_slice(r);
+    q.r.resize(q.targets.len() * width, i);
 }
 
 impl Engine for DeEngine {

@@ -138,3 +138,67 @@ impl std::fmt::Debug for MutationContext<'_> {
             .finish_non_exhaustive()
     }
 }
+
+/// What a by-generation strategy
+/// ([`super::MutationStrategy::by_generation`]) sees: the population of
+/// generation `G` and, for each target it mutates, the indices and `F` the
+/// engine drew, as a [`MutationContext`] would show them one by one.
+pub struct GenerationContext<'a> {
+    /// Genomes of generation `G`, row-major (`NP × D`).
+    pub genomes: &'a [f64],
+    /// Objective value of each row (`NP`; lower is better).
+    pub objectives: &'a [f64],
+    /// Genome length `D`.
+    pub d: usize,
+    /// `angles[j]`: dimension `j` is an angle; may be empty when none is.
+    pub angles: &'a [bool],
+    /// Row of the generation's best vector.
+    pub best: usize,
+    /// The rows this call mutates, ascending (`m` of them): mutant `q` is
+    /// target `targets[q]`'s.
+    pub targets: &'a [usize],
+    /// `m × width` random-vector rows: `r[q * width + n − 1]` is target
+    /// `q`'s `x_rn` (as [`MutationContext::r`]; slots below the strategy's
+    /// first vector hold the target).
+    pub r: &'a [usize],
+    /// Slots per target in `r`.
+    pub width: usize,
+    /// `F` for each target.
+    pub f: &'a [f64],
+    /// The population's stream (its draws here come after every target's
+    /// index, `F` and `CR` draws, and before the crossovers).
+    pub rng: &'a mut Rng,
+}
+
+impl std::fmt::Debug for GenerationContext<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GenerationContext")
+            .field("d", &self.d)
+            .field("best", &self.best)
+            .field("targets", &self.targets)
+            .finish()
+    }
+}
+
+impl GenerationContext<'_> {
+    /// Target `q`'s view, as [`MutationContext`] (no objective: a
+    /// by-generation strategy evaluates nothing). `scratch` is a buffer of
+    /// at least `2·D` values.
+    pub fn target<'b>(&'b mut self, q: usize, scratch: &'b mut [f64]) -> MutationContext<'b> {
+        let w = self.width;
+        MutationContext {
+            genomes: self.genomes,
+            objectives: self.objectives,
+            d: self.d,
+            angles: self.angles,
+            target: self.targets[q],
+            best: self.best,
+            r: &self.r[q * w..q * w + w],
+            f: self.f[q],
+            rng: self.rng,
+            objective: None,
+            scratch,
+            evaluations: 0,
+        }
+    }
+}

@@ -76,7 +76,7 @@ mod rand2;
 pub use best1::Best1;
 pub use best1_ldif::Best1Ldif;
 pub use best2::Best2;
-pub use context::{MutationContext, TargetObjective};
+pub use context::{GenerationContext, MutationContext, TargetObjective};
 pub use current_to_best1::CurrentToBest1;
 pub use ldif::DifferenceRanking;
 pub use mean_hdif_ldif::MeanHdifLdif;
@@ -139,6 +139,28 @@ pub trait MutationStrategy: dyn_clone::DynClone + Send + Sync + std::fmt::Debug 
     }
     /// Writes the mutant vector into `out` (`out.len() == D`).
     fn mutate(&self, ctx: &mut MutationContext<'_>, out: &mut [f64]);
+    /// `true`: the engine hands the strategy all its targets of a
+    /// generation in one [`MutationStrategy::mutate_generation`] call
+    /// (e.g. a strategy written in numpy, for which one call per target
+    /// would cost more than the mutation). The engine then draws every
+    /// target's indices, `F` and `CR` first, calls the strategy once, and
+    /// crosses and repairs afterwards (eqs. 15, 16), so the stream's draws
+    /// come in that order. `false` by default.
+    fn by_generation(&self) -> bool {
+        false
+    }
+    /// All of one generation's mutants for this strategy (when
+    /// [`MutationStrategy::by_generation`]): mutant `q`, of target
+    /// `ctx.targets[q]`, into `out[q·D..(q+1)·D]`. The default calls
+    /// [`MutationStrategy::mutate`] for each target in turn.
+    fn mutate_generation(&self, ctx: &mut GenerationContext<'_>, out: &mut [f64]) {
+        let d = ctx.d;
+        let mut scratch = vec![0.0; 2 * d];
+        for q in 0..ctx.targets.len() {
+            let mut c = ctx.target(q, &mut scratch);
+            self.mutate(&mut c, &mut out[q * d..q * d + d]);
+        }
+    }
     /// Checks the strategy's own parameters; DE and MDE call it when their
     /// configuration is validated and when a search starts. An error names
     /// the parameter (`Error::config("weight", …)`): in a config it is
