@@ -19,13 +19,37 @@ use metapf::slam::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
 use metapf::slam::sim::{SimConfig, simulate as rust_simulate};
 mod asktell;
+mod model;
+mod strategy;
 
 use asktell::AskTell;
+use metapf::filter::ParticleFilter;
+use model::{PyModel, Vectorised};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+use strategy::{Raised, parse_with, take};
+
+/// The error slots of a run's Python callbacks (strategies, models): the
+/// first exception one of them raised is raised again when the run
+/// returns, whatever Rust made of the run.
+#[derive(Default)]
+struct Kept(Vec<Raised>);
+
+impl Kept {
+    /// The run's result, or the first kept Python exception.
+    fn finish<T>(&self, r: metapf::Result<T>) -> PyResult<T> {
+        for k in &self.0 {
+            if let Some(e) = take(k) {
+                return Err(e);
+            }
+        }
+        r.map_err(err)
+    }
+}
 
 /// A metapf error as Python's `ValueError`, its message unchanged (it
 /// names the field, file or value).
@@ -132,7 +156,8 @@ fn simulate(
 /// ask/tell optimiser factory run for `stage_generations` rounds is the
 /// optimiser stage. Returns the run's result as JSON.
 #[pyfunction]
-#[pyo3(signature = (log, algorithm="fastslam2", config="{}", stage=None, stage_generations=5, stage_label="ask/tell"))]
+#[pyo3(signature = (log, algorithm="fastslam2", config="{}", stage=None, stage_generations=5, stage_label="ask/tell", strategies=Vec::new()))]
+#[allow(clippy::too_many_arguments)]
 fn run_slam(
     py: Python<'_>,
     log: &Log,
@@ -141,16 +166,20 @@ fn run_slam(
     stage: Option<Py<PyAny>>,
     stage_generations: usize,
     stage_label: &str,
+    strategies: Vec<Py<PyAny>>,
 ) -> PyResult<String> {
     let alg: Algorithm = serde_json::from_value(Value::String(algorithm.into()))
         .map_err(|e| err(format!("algorithm: {e}")))?;
-    let mut cfg: SlamConfig = merged(&SlamConfig::default(), config, "config")?;
+    let (cfg, raised) = parse_with(strategies, || {
+        merged(&SlamConfig::default(), config, "config")
+    });
+    let mut cfg: SlamConfig = cfg?;
     if let Some(f) = stage {
         cfg.optimizer = Some(ask_tell(f, stage_generations, stage_label)?);
     }
     let log = log.inner.clone();
-    let res = py.detach(|| run(&alg, &log, &cfg)).map_err(err)?;
-    to_json(&res)
+    let res = py.detach(|| run(&alg, &log, &cfg));
+    to_json(&Kept(raised).finish(res)?)
 }
 
 fn ask_tell(
@@ -171,15 +200,25 @@ fn ask_tell(
 /// `ga`, `de-mc`, `none`, or a type tag), TOML text or JSON text, checked,
 /// as JSON (what a `config["optimizer"]` holds).
 #[pyfunction]
-fn optimizer_json(spec: &str) -> PyResult<String> {
-    let o = parse_optimizer(spec)?;
+#[pyo3(signature = (spec, strategies=Vec::new()))]
+fn optimizer_json(spec: &str, strategies: Vec<Py<PyAny>>) -> PyResult<String> {
+    let (o, _) = parse_optimizer(spec, strategies)?;
     config::to_json_string(o.as_ref()).map_err(err)
 }
 
 /// A preset name, or a table (JSON or TOML text) read as paper-repro reads
 /// an optimiser table: a `type` with its fields, or a `preset` plus fields
-/// overriding it; unknown fields are refused.
-fn parse_optimizer(spec: &str) -> PyResult<Box<dyn WeightOptimizer>> {
+/// overriding it; unknown fields are refused. `strategies`: the Python
+/// mutation strategies its `python` strategies name by slot.
+fn parse_optimizer(
+    spec: &str,
+    strategies: Vec<Py<PyAny>>,
+) -> PyResult<(Box<dyn WeightOptimizer>, Kept)> {
+    let (o, raised) = parse_with(strategies, || read_optimizer(spec));
+    Ok((o?, Kept(raised)))
+}
+
+fn read_optimizer(spec: &str) -> PyResult<Box<dyn WeightOptimizer>> {
     let t = spec.trim_start();
     let table: Option<toml::Table> = if t.starts_with('{') {
         let v: Value = serde_json::from_str(spec).map_err(|e| err(format!("optimizer: {e}")))?;
@@ -198,17 +237,19 @@ fn parse_optimizer(spec: &str) -> PyResult<Box<dyn WeightOptimizer>> {
     Ok(o)
 }
 
-/// The first error a Python objective raised, kept until the search ends.
-type Raised = Mutex<Option<PyErr>>;
-
 /// Minimises `objective` (a name of metapf's classic functions, or a
 /// Python callable taking a list of floats and returning a float) over the
 /// box `bounds` (JSON `[[lo, hi], …]`) with `optimizer` (as for
 /// [`optimizer_json`]), from `seed`, for at most `budget` evaluations:
-/// [`metapf::optim::minimize`]. Returns `{"x", "value", "evaluations",
-/// "generations", "trace", "strategy", "selected_at"}` as JSON. An
-/// exception in the objective ends the search and is raised again here.
+/// [`metapf::optim::minimize`]. With `batch`, the callable takes an
+/// `n × D` float64 array of genomes and returns `n` values, one call per
+/// generation ([`metapf::optim::minimize_batch`]). Returns `{"x", "value",
+/// "evaluations", "generations", "trace", "strategy", "selected_at"}` as
+/// JSON. An exception in the objective (or a Python strategy) ends the
+/// search and is raised again here.
 #[pyfunction]
+#[pyo3(signature = (objective, bounds, optimizer, seed, budget, batch=false, strategies=Vec::new()))]
+#[allow(clippy::too_many_arguments)]
 fn minimize(
     py: Python<'_>,
     objective: Bound<'_, PyAny>,
@@ -216,10 +257,12 @@ fn minimize(
     optimizer: &str,
     seed: u64,
     budget: usize,
+    batch: bool,
+    strategies: Vec<Py<PyAny>>,
 ) -> PyResult<String> {
     let bounds: Vec<(f64, f64)> =
         serde_json::from_str(bounds).map_err(|e| err(format!("bounds: {e}")))?;
-    let opt = parse_optimizer(optimizer)?;
+    let (opt, kept) = parse_optimizer(optimizer, strategies)?;
     let m = if let Ok(name) = objective.extract::<String>() {
         let f: &(dyn Objective<f64> + Sync) = match name.as_str() {
             "sphere" => &Sphere,
@@ -232,37 +275,71 @@ fn minimize(
                 )));
             }
         };
-        py.detach(|| rust_minimize(opt.as_ref(), f, &bounds, seed, budget))
-            .map_err(err)?
+        kept.finish(py.detach(|| rust_minimize(opt.as_ref(), f, &bounds, seed, budget)))?
+    } else if batch {
+        if !objective.is_callable() {
+            return Err(err("objective: a batch objective must be a callable"));
+        }
+        let f: Py<PyAny> = objective.unbind();
+        let raised = Raised::default();
+        let call = |g: &[f64], d: usize, out: &mut [f64]| {
+            if strategy::failed(&raised) {
+                out.fill(f64::NAN);
+                return;
+            }
+            let r = Python::attach(|py| -> PyResult<()> {
+                let n = out.len();
+                let x = PyArray1::from_slice(py, g).reshape([n, d])?;
+                let v = f.call1(py, (x,))?;
+                let a: PyReadonlyArrayDyn<'_, f64> = v.extract(py).map_err(|_| {
+                    PyValueError::new_err("objective: expected a float array of values")
+                })?;
+                if a.shape() != [n] {
+                    return Err(PyValueError::new_err(format!(
+                        "objective: returned shape {} for {n} genomes (expected ({n},))",
+                        strategy::shape(a.shape())
+                    )));
+                }
+                for (o, v) in out.iter_mut().zip(a.as_array().iter()) {
+                    *o = *v;
+                }
+                Ok(())
+            });
+            if let Err(e) = r {
+                strategy::keep(&raised, e);
+                out.fill(f64::NAN);
+            }
+        };
+        let m =
+            py.detach(|| metapf::optim::minimize_batch(opt.as_ref(), call, &bounds, seed, budget));
+        Kept(vec![raised]).finish(Ok(()))?;
+        kept.finish(m)?
     } else {
         if !objective.is_callable() {
             return Err(err("objective: neither a function name nor a callable"));
         }
         let f: Py<PyAny> = objective.unbind();
-        let raised: Raised = Mutex::new(None);
+        let raised = Raised::default();
         let call = |x: &[f64]| -> f64 {
+            if strategy::failed(&raised) {
+                return f64::NAN;
+            }
             Python::attach(|py| {
-                let mut r = raised.lock().unwrap_or_else(|e| e.into_inner());
-                if r.is_some() {
-                    return f64::NAN;
-                }
                 match f
                     .call1(py, (x.to_vec(),))
                     .and_then(|v| v.extract::<f64>(py))
                 {
                     Ok(v) => v,
                     Err(e) => {
-                        *r = Some(e);
+                        strategy::keep(&raised, e);
                         f64::NAN
                     }
                 }
             })
         };
         let m = py.detach(|| rust_minimize(opt.as_ref(), &call, &bounds, seed, budget));
-        if let Some(e) = raised.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            return Err(e);
-        }
-        m.map_err(err)?
+        Kept(vec![raised]).finish(Ok(()))?;
+        kept.finish(m)?
     };
     to_json(&json!({
         "x": m.x,
@@ -308,7 +385,7 @@ fn simulate_model(model: &str, steps: usize, seed: u64) -> PyResult<String> {
 /// step (bearings-only: the mean position `[x, y]`) as JSON. `stage`: a
 /// Python ask/tell factory as the stage instead (see [`run_slam`]).
 #[pyfunction]
-#[pyo3(signature = (model, ys, particles, seed, optimizer=None, stage=None, stage_generations=5, stage_label="ask/tell"))]
+#[pyo3(signature = (model, ys, particles, seed, optimizer=None, stage=None, stage_generations=5, stage_label="ask/tell", strategies=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn bootstrap_filter(
     py: Python<'_>,
@@ -320,30 +397,34 @@ fn bootstrap_filter(
     stage: Option<Py<PyAny>>,
     stage_generations: usize,
     stage_label: &str,
+    strategies: Vec<Py<PyAny>>,
 ) -> PyResult<String> {
     let ys: Vec<f64> = serde_json::from_str(ys).map_err(|e| err(format!("ys: {e}")))?;
-    let opt = match stage {
-        Some(f) => Some(ask_tell(f, stage_generations, stage_label)?),
-        None => optimizer.map(parse_optimizer).transpose()?,
+    let mut kept = Kept::default();
+    let opt = match (stage, optimizer) {
+        (Some(f), _) => Some(ask_tell(f, stage_generations, stage_label)?),
+        (None, Some(o)) => {
+            let (o, k) = parse_optimizer(o, strategies)?;
+            kept = k;
+            Some(o)
+        }
+        (None, None) => None,
     };
     match model {
         "ungm" | "linear-gaussian" => {
-            let means = py
-                .detach(|| {
-                    if model == "ungm" {
-                        scalar_means(Ungm::default(), &ys, particles, seed, opt)
-                    } else {
-                        scalar_means(LinearGaussian::default(), &ys, particles, seed, opt)
-                    }
-                })
-                .map_err(err)?;
-            to_json(&means)
+            let means = py.detach(|| {
+                if model == "ungm" {
+                    scalar_means(Ungm::default(), &ys, particles, seed, opt)
+                } else {
+                    scalar_means(LinearGaussian::default(), &ys, particles, seed, opt)
+                }
+            });
+            to_json(&kept.finish(means)?)
         }
         "bearings-only" => {
             let est = py
-                .detach(|| ::arena::suite::filter::bearings_only_track(&ys, particles, seed, opt))
-                .map_err(err)?;
-            to_json(&est)
+                .detach(|| ::arena::suite::filter::bearings_only_track(&ys, particles, seed, opt));
+            to_json(&kept.finish(est)?)
         }
         other => Err(err(format!(
             "model: unknown `{other}` (ungm, linear-gaussian, bearings-only)"
@@ -368,6 +449,149 @@ where
         b = b.optimizer(o);
     }
     Ok(b.build()?.run(ys, |x| *x)?.1)
+}
+
+/// The generic filter on a vectorised Python model (see [`model`]), step
+/// by step: metapf's resampling, weights and optimiser stage around
+/// Python's `initial`, `transition` and `log_likelihood` on all particles
+/// at once.
+#[pyclass(module = "metapf._metapf")]
+struct Filter {
+    inner: Mutex<ParticleFilter<PyModel, Vectorised>>,
+    /// The weighted mean (before resampling) of the last step.
+    mean: Arc<Mutex<Vec<f64>>>,
+    /// The model's and the stage's Python error slots.
+    kept: Kept,
+    d: usize,
+}
+
+#[pymethods]
+impl Filter {
+    /// `adaptor`: the Python side's model adaptor; `d`: the state
+    /// dimension; `optimizer`: an optimiser spec (as for
+    /// [`optimizer_json`]) or `None`; `stage`: an ask/tell factory instead.
+    #[new]
+    #[pyo3(signature = (adaptor, d, particles, seed, resampler="systematic", ess_threshold=0.5, optimizer=None, weight_update=None, stage=None, stage_generations=5, stage_label="ask/tell", strategies=Vec::new()))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        adaptor: Py<PyAny>,
+        d: usize,
+        particles: usize,
+        seed: u64,
+        resampler: &str,
+        ess_threshold: f64,
+        optimizer: Option<&str>,
+        weight_update: Option<&str>,
+        stage: Option<Py<PyAny>>,
+        stage_generations: usize,
+        stage_label: &str,
+        strategies: Vec<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        if d == 0 {
+            return Err(err("model: state dimension 0"));
+        }
+        let raised = Raised::default();
+        let model = PyModel {
+            adaptor,
+            d,
+            raised: raised.clone(),
+        };
+        let kind = serde_json::from_value(Value::String(resampler.into()))
+            .map_err(|e| err(format!("resampler: {e}")))?;
+        let mean = Arc::new(Mutex::new(vec![f64::NAN; d]));
+        let mut b = FilterBuilder::new(model)
+            .particles(particles)
+            .seed(seed)
+            .resampler(kind)
+            .ess_threshold(ess_threshold)
+            .proposal(Vectorised);
+        let mut kept = vec![raised];
+        match (stage, optimizer) {
+            (Some(f), _) => b = b.optimizer(ask_tell(f, stage_generations, stage_label)?),
+            (None, Some(o)) => {
+                let (o, k) = parse_optimizer(o, strategies)?;
+                kept.extend(k.0);
+                b = b.optimizer(o);
+            }
+            (None, None) => {}
+        }
+        if let Some(w) = weight_update {
+            let rule = serde_json::from_value(Value::String(w.into()))
+                .map_err(|e| err(format!("weight_update: {e}")))?;
+            b = b.weight_update(rule);
+        }
+        let mut inner = b.build().map_err(err)?;
+        let sink = mean.clone();
+        inner.observe(Box::new(
+            move |_: &metapf::observe::StepReport, p: &metapf::particles::ParticleSet<Vec<f64>>| {
+                let mut m = sink.lock().unwrap_or_else(|e| e.into_inner());
+                for (j, v) in m.iter_mut().enumerate() {
+                    *v = p.weighted_mean(|x| x[j]);
+                }
+            },
+        ));
+        Ok(Self {
+            inner: Mutex::new(inner),
+            mean,
+            kept: Kept(kept),
+            d,
+        })
+    }
+
+    /// One step on observation `y`: `{"t", "ess", "resampled",
+    /// "unique_ancestors", "log_likelihood_increment", "mean",
+    /// "optimizer"}` as JSON. A failed step (the model raised, returned
+    /// NaN or the wrong shape) raises and leaves the filter as it was
+    /// before it.
+    fn step(&self, py: Python<'_>, y: Vec<f64>) -> PyResult<String> {
+        let mut f = self
+            .inner
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("the filter failed in another thread"))?;
+        let filter: &mut ParticleFilter<PyModel, Vectorised> = &mut f;
+        let r = py.detach(|| filter.step(&y));
+        let r = self.kept.finish(r)?;
+        let mean = self.mean.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        to_json(&json!({
+            "t": r.t,
+            "ess": r.ess,
+            "resampled": r.resampled,
+            "unique_ancestors": r.unique_ancestors,
+            "log_likelihood_increment": r.log_likelihood_increment,
+            "mean": mean,
+            "optimizer": r.optimizer,
+        }))
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.try_lock().map(|f| f.steps()).unwrap_or(0)
+    }
+
+    /// `log p̂(y_{0:t})` so far.
+    #[getter]
+    fn log_likelihood(&self) -> f64 {
+        self.inner
+            .try_lock()
+            .map(|f| f.log_likelihood())
+            .unwrap_or(f64::NAN)
+    }
+
+    /// The particles after the last step (row-major `N × D`) and their
+    /// normalised log-weights, or `None` before the first step.
+    fn particles(&self) -> Option<(Vec<f64>, Vec<f64>)> {
+        let f = self.inner.try_lock().ok()?;
+        let p = f.particles()?;
+        let xs = p.states().iter().flatten().copied().collect();
+        Some((xs, p.log_weights().to_vec()))
+    }
+
+    /// The state dimension.
+    #[getter]
+    fn dim(&self) -> usize {
+        self.d
+    }
 }
 
 /// Runs a paper-repro experiment (`config`: a built-in name or a TOML file)
@@ -440,6 +664,7 @@ fn run_arena(
 #[pymodule]
 fn _metapf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Log>()?;
+    m.add_class::<Filter>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run_slam, m)?)?;
     m.add_function(wrap_pyfunction!(optimizer_json, m)?)?;

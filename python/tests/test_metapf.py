@@ -222,3 +222,212 @@ def test_a_failing_python_stage_raises_and_names_it():
 
     with pytest.raises(ValueError, match="factory broke"):
         metapf.bootstrap_filter("ungm", ys, particles=10, seed=2, optimizer=metapf.AskTell(boom))
+
+
+# --- batch objectives, Python strategies, vectorised models -----------------
+
+DE = {"type": "de", "np": 20, "g_max": 100_000, "f": 0.5, "cr": 0.9}
+
+
+def test_a_batch_objective_is_one_call_per_generation_with_the_same_bits():
+    calls = []
+
+    def sphere_rows(x):
+        calls.append(x.shape)
+        return (x ** 2).sum(axis=1)
+
+    bounds = [(-5, 5)] * 3
+    # (without the exact exit, which counts the generations after a fixed
+    # point without computing them)
+    for opt in (dict(DE, exact_exit=False), {"preset": "mde-fastslam2", "exact_exit": False}, "pso", "ga"):
+        calls.clear()
+        one = metapf.minimize(lambda x: float((x ** 2).sum()), bounds, opt, seed=4, budget=4000)
+        many = metapf.minimize(sphere_rows, bounds, opt, seed=4, budget=4000, batch=True)
+        assert many["value"] == one["value"] and (many["x"] == one["x"]).all(), opt
+        assert len(calls) == many["generations"] + 1, opt
+        assert sum(n for n, _ in calls) == many["evaluations"], opt
+        assert all(d == 3 for _, d in calls)
+
+
+def test_a_bad_batch_objective_raises_and_names_it():
+    with pytest.raises(ValueError, match=r"shape \(19,\) for 20 genomes"):
+        metapf.minimize(lambda x: np.zeros(19), [(-1, 1)] * 2, DE, seed=1, budget=100, batch=True)
+    with pytest.raises(ZeroDivisionError):
+        metapf.minimize(lambda x: 1 / 0, [(-1, 1)] * 2, DE, seed=1, budget=100, batch=True)
+
+
+def rand1(x, objectives, best, targets, r, f, rng):
+    return x[r[:, 0]] + f[:, None] * (x[r[:, 1]] - x[r[:, 2]])
+
+
+def test_a_python_strategy_gets_distinct_indices_and_its_mutants_are_used():
+    seen = []
+
+    def checked(x, objectives, best, targets, r, f, rng):
+        np_, k = x.shape[0], r.shape[1]
+        assert k == 3 and r.shape[0] == len(targets) == len(f)
+        assert (np.sort(targets) == targets).all()
+        for q, i in enumerate(targets):
+            assert len(set(r[q])) == k and i not in r[q] and (r[q] < np_).all()
+        assert objectives[best] == objectives.min()
+        seen.append(len(targets))
+        return rand1(x, objectives, best, targets, r, f, rng)
+
+    bounds = [(-5, 5)] * 4
+    m = metapf.minimize("sphere", bounds, dict(DE, strategy=metapf.Strategy(checked)), seed=2, budget=20_000)
+    assert m["value"] < 1e-12, m["value"]
+    assert seen and all(n == 20 for n in seen) and len(seen) == m["generations"]
+    # a strategy whose mutant is the target itself never moves the population:
+    # the best stays the initial population's, to the bit
+    ident = metapf.Strategy(lambda x, o, b, t, r, f, rng: x[t], vectors=0)
+    still = metapf.minimize("sphere", bounds, dict(DE, strategy=ident), seed=2, budget=2_000)
+    initial = metapf.minimize("sphere", bounds, DE, seed=2, budget=20)
+    assert initial["generations"] == 0
+    assert still["value"] == initial["value"] and (still["x"] == initial["x"]).all()
+    # in MDE, beside metapf's own strategies
+    mde = {"type": "mde", "np": 20, "g_max": 300, "strategies": [
+        {"strategy": {"type": "best/1"}}, {"strategy": metapf.Strategy(rand1, name="numpy rand/1")}]}
+    a = metapf.minimize("rastrigin", bounds, mde, seed=3, budget=6000)
+    b = metapf.minimize("rastrigin", bounds, mde, seed=3, budget=6000)
+    assert a["value"] == b["value"] and a["strategy"] in ("DE/best/1", "numpy rand/1")
+
+
+def test_a_failing_python_strategy_raises_its_exception():
+    def broken(x, objectives, best, targets, r, f, rng):
+        raise KeyError("no mutant today")
+
+    with pytest.raises(KeyError, match="no mutant today"):
+        metapf.minimize("sphere", [(-1, 1)] * 2, dict(DE, strategy=metapf.Strategy(broken)), seed=1, budget=200)
+    with pytest.raises(ValueError, match=r"returned shape \(2, 2\) for 20 targets"):
+        metapf.minimize(
+            "sphere", [(-1, 1)] * 2, dict(DE, strategy=metapf.Strategy(lambda *a: np.zeros((2, 2)))), seed=1, budget=200
+        )
+    with pytest.raises(ValueError, match="made in Python"):
+        metapf.optimizer('type = "de"\nstrategy = { type = "python", vectors = 3, label = "from a file" }')
+
+
+def test_a_python_strategy_as_the_filter_stage():
+    xs, ys = metapf.simulate_model("ungm", 20, 7)
+    opt = {"type": "de", "np": 8, "g_max": 4, "strategy": metapf.Strategy(rand1)}
+    a = metapf.bootstrap_filter("ungm", ys, particles=50, seed=1, optimizer=opt)
+    b = metapf.bootstrap_filter("ungm", ys, particles=50, seed=1, optimizer=opt)
+    assert a.shape == (20,) and np.isfinite(a).all() and (a == b).all()
+    log = metapf.simulate(preset="paper", seed=1, loops=1)
+    r = metapf.run_slam(log, "fastslam2", particles=3, seed=1, optimizer=dict(opt, np=6, g_max=2))
+    assert np.isfinite(r["robot_rmse"])
+
+
+class Gauss1:
+    """x_t = a x_{t-1} + N(0, q), y_t = x_t + N(0, r), x_0 ~ N(0, 1):
+    vectorised, with a numpy Kalman filter as the reference."""
+
+    a, q, r = 0.9, 1.0, 0.5
+
+    def initial(self, n, rng):
+        return rng.normal(size=n)
+
+    def transition(self, x, rng):
+        return self.a * x + np.sqrt(self.q) * rng.normal(size=x.shape)
+
+    def log_likelihood(self, x, y):
+        return -0.5 * (y - x) ** 2 / self.r - 0.5 * np.log(2 * np.pi * self.r)
+
+    def kalman(self, ys):
+        m, p, means, ll = 0.0, 1.0, [], 0.0
+        for t, y in enumerate(ys):
+            if t > 0:
+                m, p = self.a * m, self.a ** 2 * p + self.q
+            s = p + self.r
+            ll += -0.5 * (np.log(2 * np.pi * s) + (y - m) ** 2 / s)
+            k = p / s
+            m, p = m + k * (y - m), (1 - k) * p
+            means.append((m, p))
+        return np.array(means), ll
+
+
+def test_a_vectorised_model_agrees_with_the_kalman_filter():
+    model = Gauss1()
+    rng = np.random.default_rng(11)
+    x, ys = 0.0, []
+    for t in range(40):
+        x = rng.normal() if t == 0 else model.a * x + rng.normal()
+        ys.append(x + np.sqrt(model.r) * rng.normal())
+    exact, ll = model.kalman(ys)
+    out = metapf.Filter(model, particles=20_000, seed=5).run(ys)
+    # the weighted mean before resampling has variance about P / ESS
+    z = (out["mean"] - exact[:, 0]) / np.sqrt(exact[:, 1] / out["ess"])
+    assert np.abs(z).max() < 4.5, np.abs(z).max()
+    # the log-likelihood estimate: relative variance ~ T / N here
+    assert abs(out["log_likelihood"] - ll) < 0.3, (out["log_likelihood"], ll)
+    again = metapf.Filter(model, particles=20_000, seed=5).run(ys)
+    assert (again["mean"] == out["mean"]).all()
+    other = metapf.Filter(model, particles=20_000, seed=6).run(ys)
+    assert (other["mean"] != out["mean"]).any()
+
+
+class Failing(Gauss1):
+    def __init__(self, fail_at, how):
+        self.fail_at, self.how, self.t = fail_at, how, -1
+
+    def log_likelihood(self, x, y, t):
+        ll = super().log_likelihood(x, y)
+        if t == self.fail_at and self.how:
+            how, self.how = self.how, None  # fails once
+            if how == "raise":
+                raise ArithmeticError("model broke")
+            if how == "nan":
+                ll = ll.copy()
+                ll[7] = np.nan
+            if how == "shape":
+                ll = ll[:-1]
+        return ll
+
+
+@pytest.mark.parametrize(
+    "how, error, match",
+    [
+        ("raise", ArithmeticError, "model broke"),
+        ("nan", ValueError, "log_likelihood at step 3 returned NaN for particle 7"),
+        ("shape", ValueError, r"log_likelihood at step 3 returned shape \(99,\) for 100 particles"),
+    ],
+)
+def test_a_failing_vectorised_model_raises_and_leaves_the_filter_as_it_was(how, error, match):
+    ys = [0.3, -0.1, 0.8, 1.2, 0.4, -0.6]
+    ref = metapf.Filter(Gauss1(), particles=100, seed=2)
+    f = metapf.Filter(Failing(3, how), particles=100, seed=2)
+    for y in ys[:3]:
+        ref.step(y)
+        f.step(y)
+    x_before, w_before = f.particles()
+    with pytest.raises(error, match=match):
+        f.step(ys[3])
+    assert f.steps == 3
+    x_after, w_after = f.particles()
+    assert (x_after == x_before).all() and (w_after == w_before).all()
+    for y in ys[3:]:
+        ref.step(y)
+        f.step(y)
+    assert f.log_likelihood == ref.log_likelihood
+    assert (f.particles()[0] == ref.particles()[0]).all()
+
+
+def test_a_vectorised_model_with_a_state_vector_and_an_optimiser_stage():
+    class Walk2:
+        def initial(self, n, rng):
+            return rng.normal(size=(n, 2))
+
+        def transition(self, x, rng):
+            return x + 0.3 * rng.normal(size=x.shape)
+
+        def log_likelihood(self, x, y):
+            return -0.5 * ((x - y) ** 2).sum(axis=1) / 0.1
+
+    ys = np.cumsum(np.full((10, 2), 0.2), axis=0)
+    plain = metapf.Filter(Walk2(), particles=200, seed=1).run(ys)
+    assert plain["mean"].shape == (10, 2)
+    assert np.abs(plain["mean"] - ys).max() < 0.5
+    de = metapf.Filter(Walk2(), particles=30, seed=1, optimizer={"type": "de", "np": 6, "g_max": 3}).run(ys)
+    assert de["mean"].shape == (10, 2)
+    assert all(r is not None and r["evaluations"] > 0 for r in de["optimizer"])
+    with pytest.raises(ValueError, match="resampler"):
+        metapf.Filter(Walk2(), resampler="lottery").step(ys[0])

@@ -2,7 +2,7 @@
 package's functions in ``metapf`` wrap these with numpy arrays)."""
 
 from os import PathLike
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable, List, Optional, Sequence, Tuple, Union
 
 __version__: str
 
@@ -28,14 +28,17 @@ def run_slam(
     stage: Optional[Callable[..., Any]] = None,
     stage_generations: int = 5,
     stage_label: str = "ask/tell",
+    strategies: Sequence[Callable[..., Any]] = (),
 ) -> str: ...
-def optimizer_json(spec: str) -> str: ...
+def optimizer_json(spec: str, strategies: Sequence[Callable[..., Any]] = ()) -> str: ...
 def minimize(
-    objective: Union[str, Callable[[list], float]],
+    objective: Union[str, Callable[..., Any]],
     bounds: str,
     optimizer: str,
     seed: int,
     budget: int,
+    batch: bool = False,
+    strategies: Sequence[Callable[..., Any]] = (),
 ) -> str: ...
 def simulate_model(model: str, steps: int, seed: int) -> str: ...
 def bootstrap_filter(
@@ -47,7 +50,36 @@ def bootstrap_filter(
     stage: Optional[Callable[..., Any]] = None,
     stage_generations: int = 5,
     stage_label: str = "ask/tell",
+    strategies: Sequence[Callable[..., Any]] = (),
 ) -> str: ...
+
+class Filter:
+    """The generic filter on a vectorised Python model adaptor."""
+
+    def __init__(
+        self,
+        adaptor: Any,
+        d: int,
+        particles: int,
+        seed: int,
+        resampler: str = "systematic",
+        ess_threshold: float = 0.5,
+        optimizer: Optional[str] = None,
+        weight_update: Optional[str] = None,
+        stage: Optional[Callable[..., Any]] = None,
+        stage_generations: int = 5,
+        stage_label: str = "ask/tell",
+        strategies: Sequence[Callable[..., Any]] = (),
+    ) -> None: ...
+    def step(self, y: List[float]) -> str: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def log_likelihood(self) -> float: ...
+    @property
+    def dim(self) -> int: ...
+    def particles(self) -> Optional[Tuple[List[float], List[float]]]: ...
+
 def paper_repro(
     config: str,
     out: Union[str, PathLike],
