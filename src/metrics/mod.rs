@@ -12,9 +12,11 @@
 
 pub mod align;
 mod alignment;
+mod ancestry;
 mod error;
 mod nees;
 
 pub use alignment::{NearestMatch, match_nearest};
+pub use ancestry::Ancestry;
 pub use error::{positioning_error, rmse};
 pub use nees::{nees, nees2, nees3};
