@@ -844,3 +844,45 @@ fn a_landmark_covariance_that_is_not_positive_definite_stops_the_run() {
     assert!(matches!(err, Error::Degenerate { .. }), "{err:?}");
     assert!(err.to_string().contains("landmark 1000"), "{err}");
 }
+
+/// Path degeneracy: the ancestry diagnostics against what they must be
+/// without resampling (every line distinct, no common ancestor) and with
+/// it (at most `M` distinct, non-increasing with the lag, and consistent
+/// with the common-ancestor lag of the same epochs).
+#[test]
+fn ancestry_diagnostics_follow_the_resampling() {
+    use metapf::slam::run::ANCESTRY_LAGS;
+    let log = truncated(&SimConfig::paper(), 2, 3000);
+    let never = run(
+        &Algorithm::FastSlam2,
+        &log,
+        &SlamConfig {
+            ess_threshold: 0.0,
+            ..cfg(10, 4)
+        },
+    )
+    .unwrap();
+    assert_eq!(never.resamples, 0);
+    assert!(!never.common_ancestor_lag.is_empty());
+    assert!(never.common_ancestor_lag.iter().all(Option::is_none));
+    assert_eq!(never.distinct_ancestors, vec![10.0; ANCESTRY_LAGS]);
+
+    let r = run(&Algorithm::FastSlam2, &log, &cfg(10, 4)).unwrap();
+    assert!(r.resamples > 0);
+    assert_eq!(r.common_ancestor_lag.len(), never.common_ancestor_lag.len());
+    let d = &r.distinct_ancestors;
+    assert_eq!(d.len(), ANCESTRY_LAGS);
+    assert!(d[0] <= 10.0 && d[ANCESTRY_LAGS - 1] >= 1.0);
+    assert!(d.windows(2).all(|w| w[1] <= w[0]), "{d:?}");
+    let found = r.common_ancestor_lag.iter().filter(|l| l.is_some()).count();
+    assert!(
+        found > 0,
+        "10 particles over 3000 events merge within 50 scans"
+    );
+    assert!(
+        r.common_ancestor_lag
+            .iter()
+            .flatten()
+            .all(|&l| (1..=ANCESTRY_LAGS).contains(&l))
+    );
+}

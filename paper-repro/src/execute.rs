@@ -558,6 +558,11 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
         ),
         unique_min: r.unique_after_resample.iter().copied().min(),
         pose_spread_mean: mean(&r.pose_spread),
+        distinct_ancestors: r.distinct_ancestors.clone(),
+        common_ancestor_share: (!r.distinct_ancestors.is_empty()).then(|| {
+            let within = r.common_ancestor_lag.iter().filter(|l| l.is_some()).count();
+            within as f64 / r.common_ancestor_lag.len() as f64
+        }),
         generations_mean: if with_opt { mean(&gens) } else { None },
         generations_max: if with_opt {
             r.generations.iter().copied().max()

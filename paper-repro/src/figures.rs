@@ -11,6 +11,9 @@
 //!   map of the figure run).
 //! - `fig5_rmse_vs_particles.svg`: mean robot RMSE over the sweep runs vs
 //!   particle count, with 95 % CI bars.
+//! - `fig6_rmse_per_run.svg`: every run's robot RMSE per table cell.
+//! - `fig7_ancestry.svg`: path degeneracy, the mean number of distinct
+//!   ancestors of the particles `l` scans back, per particle-filter cell.
 
 use crate::config::Experiment;
 use crate::record::{MapData, RunRecord, Series, write_text};
@@ -228,7 +231,58 @@ pub fn write_all(
     write_text(
         &dir.join("fig6_rmse_per_run.svg"),
         &fig6_rmse_per_run(&columns)?,
-    )
+    )?;
+    let profiles: Vec<(String, Vec<f64>)> = cells
+        .iter()
+        .filter_map(|(&(a, p), c)| {
+            let lags = c.first()?.distinct_ancestors.len();
+            if lags == 0 || c.iter().any(|r| r.distinct_ancestors.len() != lags) {
+                return None;
+            }
+            let mean = (0..lags)
+                .map(|l| c.iter().map(|r| r.distinct_ancestors[l]).sum::<f64>() / c.len() as f64)
+                .collect();
+            let spec = &exp.algorithms[a];
+            Some((format!("{} N={}", spec.name, spec.particles_label(p)), mean))
+        })
+        .collect();
+    if profiles.is_empty() {
+        return Ok(());
+    }
+    write_text(&dir.join("fig7_ancestry.svg"), &fig7_ancestry(&profiles)?)
+}
+
+/// Fig. 7: path degeneracy. For each particle-filter cell, the mean over
+/// runs (and over observation epochs) of the number of distinct ancestors
+/// the particles have `l` scans back: where a line reaches
+/// 1, the whole set descends from one particle, and every landmark seen
+/// before then is estimated from one path.
+pub fn fig7_ancestry(profiles: &[(String, Vec<f64>)]) -> Result<String> {
+    svg("fig7", (900, 560), |root| {
+        let e = |e| err("fig7", e);
+        let lags = profiles.iter().map(|p| p.1.len()).max().unwrap_or(1) as f64;
+        let top = profiles
+            .iter()
+            .flat_map(|p| p.1.iter().copied())
+            .fold(1.0f64, f64::max);
+        let mut chart = panel(
+            root,
+            "Fig. 7: distinct ancestors of the particles by scans back (mean over runs and scans)",
+            (1.0..lags, 0.0..top * 1.05),
+            60,
+            ("scans back", "distinct ancestors"),
+        )?;
+        for (i, (label, ys)) in profiles.iter().enumerate() {
+            let col = colour(i);
+            let pts = ys.iter().enumerate().map(|(l, &y)| ((l + 1) as f64, y));
+            chart
+                .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                .map_err(e)?
+                .label(label.as_str())
+                .legend(line_key(col.stroke_width(2)));
+        }
+        legend(&mut chart, "fig7")
+    })
 }
 
 /// One column of Fig. 6: the per-run robot RMSE of a table cell.

@@ -198,6 +198,8 @@ mod tests {
             unique_mean: None,
             unique_min: None,
             pose_spread_mean: None,
+            distinct_ancestors: Vec::new(),
+            common_ancestor_share: None,
             generations_mean: None,
             generations_max: None,
             last_improvement_mean: None,

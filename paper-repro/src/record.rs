@@ -79,6 +79,21 @@ pub struct RunRecord {
     /// the particle poses) over observation epochs (m).
     #[serde(with = "crate::float::opt")]
     pub pose_spread_mean: Option<f64>,
+    /// Path degeneracy: the mean number of distinct ancestors of the
+    /// particles `l` scans back, `l = 1 … 50`
+    /// (`metapf::slam::run::RunResult::distinct_ancestors`); empty for
+    /// EKF-SLAM, the smoother, short runs and older records.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub distinct_ancestors: Vec<f64>,
+    /// Path degeneracy: the share of observation epochs at which every
+    /// particle descends from one particle at most 50 scans back; absent
+    /// where `distinct_ancestors` is.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::float::opt"
+    )]
+    pub common_ancestor_share: Option<f64>,
     /// Mean optimiser generations per observation epoch.
     #[serde(with = "crate::float::opt")]
     pub generations_mean: Option<f64>,

@@ -231,6 +231,10 @@ pub struct Diagnostics {
     pub unique_min: Option<usize>,
     /// Mean pose spread (m).
     pub spread: Option<f64>,
+    /// Mean distinct ancestors 10 and 50 scans back (path degeneracy).
+    pub ancestors: [Option<f64>; 2],
+    /// Mean share of epochs with a common ancestor within 50 scans.
+    pub common_ancestor_share: Option<f64>,
     /// Mean generations per epoch.
     pub generations_mean: Option<f64>,
     /// Most generations in one epoch.
@@ -268,6 +272,8 @@ pub fn diagnostics(cell: &[&RunRecord]) -> Diagnostics {
         unique_mean: avg(&|r| r.unique_mean),
         unique_min: cell.iter().filter_map(|r| r.unique_min).min(),
         spread: avg(&|r| r.pose_spread_mean),
+        ancestors: [10, 50].map(|l| avg(&|r| r.distinct_ancestors.get(l - 1).copied())),
+        common_ancestor_share: avg(&|r| r.common_ancestor_share),
         generations_mean: avg(&|r| r.generations_mean),
         generations_max: cell.iter().filter_map(|r| r.generations_max).max(),
         last_improvement_mean: avg(&|r| r.last_improvement_mean),
@@ -295,6 +301,9 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "distinct_after_resample_mean",
         "distinct_after_resample_min",
         "pose_spread_mean_m",
+        "distinct_ancestors_lag10_mean",
+        "distinct_ancestors_lag50_mean",
+        "common_ancestor_within50_share",
         "generations_mean",
         "generations_max",
         "last_improvement_mean",
@@ -316,6 +325,9 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "Distinct after resampling check (mean)",
         "Distinct (min)",
         "Pose spread [m]",
+        "Distinct ancestors 10 scans back",
+        "Distinct ancestors 50 scans back",
+        "Common ancestor within 50 scans (share of epochs)",
         "Generations (mean)",
         "Generations (max)",
         "Last improving generation (mean)",
@@ -352,6 +364,9 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
             fmt(d.unique_mean),
             d.unique_min.map(|v| v.to_string()).unwrap_or_default(),
             fmt(d.spread),
+            fmt(d.ancestors[0]),
+            fmt(d.ancestors[1]),
+            fmt(d.common_ancestor_share),
             fmt(d.generations_mean),
             d.generations_max.map(|v| v.to_string()).unwrap_or_default(),
             fmt(d.last_improvement_mean),

@@ -54,6 +54,8 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         unique_mean: Some(p as f64 / 2.0),
         unique_min: Some(1),
         pose_spread_mean: Some(0.1),
+        distinct_ancestors: (1..=50).map(|l| (p as f64 / l as f64).max(1.0)).collect(),
+        common_ancestor_share: Some(0.5),
         generations_mean: None,
         generations_max: None,
         last_improvement_mean: None,

@@ -132,6 +132,7 @@ association = "known"
             ("nees_median", r.nees_median),
             ("ess_mean", r.ess_mean),
             ("pose_spread_mean", r.pose_spread_mean),
+            ("common_ancestor_share", r.common_ancestor_share),
         ] {
             assert!(v.is_none_or(f64::is_finite), "{what}: {k} = {v:?}");
         }

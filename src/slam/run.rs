@@ -19,7 +19,7 @@ use super::fastslam::FastSlam;
 use super::log::SlamLog;
 use super::store::{FlatStore, LandmarkStore, TreeStore};
 use crate::error::{Error, Result};
-use crate::metrics::{match_nearest, nees, positioning_error, rmse};
+use crate::metrics::{Ancestry, match_nearest, nees, positioning_error, rmse};
 use crate::optim::OptimReport;
 use crate::slam::fastslam::gauss::pose_delta;
 use crate::slam::vehicle::Pose;
@@ -79,6 +79,19 @@ pub struct RunResult {
     /// Per observation epoch: `sqrt(trace)` of the weighted covariance of
     /// the particle positions after the epoch.
     pub pose_spread: Vec<f64>,
+    /// Path degeneracy, per observation epoch: how many scans back the
+    /// current particles' most recent common ancestor lies (`None`: more
+    /// than [`ANCESTRY_LAGS`] scans, or not yet that many scans). Empty for
+    /// EKF-SLAM and the smoother.
+    #[serde(default)]
+    pub common_ancestor_lag: Vec<Option<usize>>,
+    /// Path degeneracy: `distinct_ancestors[l − 1]` is the mean, over the
+    /// observation epochs with at least [`ANCESTRY_LAGS`] scans behind
+    /// them, of the number of distinct ancestors the particles have `l`
+    /// scans back (see [`crate::metrics::Ancestry`]). Empty for EKF-SLAM,
+    /// the smoother and runs shorter than that.
+    #[serde(default)]
+    pub distinct_ancestors: Vec<f64>,
     /// Optimiser generations used per observation epoch (0 without one).
     pub generations: Vec<usize>,
     /// The optimiser's report per observation epoch (evaluations, moved
@@ -102,6 +115,11 @@ pub struct RunResult {
     /// between two identical runs.
     pub wall_time_s: f64,
 }
+
+/// How many observation epochs back FastSLAM's path-degeneracy diagnostics
+/// look ([`RunResult::common_ancestor_lag`],
+/// [`RunResult::distinct_ancestors`]).
+pub const ANCESTRY_LAGS: usize = 50;
 
 /// Runs `alg` on `log` with `cfg`: validates both, filters every event,
 /// and computes the metrics against `log.truth` / `log.landmarks`.
@@ -146,10 +164,24 @@ fn run_fastslam<S: LandmarkStore>(
         fix_at[fx.after_event] += 1;
     }
     let mut d = Diagnostics::default();
+    let mut ancestry = Ancestry::new(ANCESTRY_LAGS);
+    let mut profile = vec![0.0; ANCESTRY_LAGS];
+    let mut full_depth = 0usize;
     let mut k = 0;
     while k < log.events.len() {
         let seg = f.process_segment(&log.events[k..])?;
         if let Some(rep) = seg.report {
+            let n = f.particles().len();
+            ancestry.record(n, rep.resampled.then(|| f.ancestors()));
+            let distinct = ancestry.distinct();
+            d.common_ancestor_lag
+                .push(distinct.iter().position(|&u| u == 1).map(|l| l + 1));
+            if distinct.len() == ANCESTRY_LAGS {
+                full_depth += 1;
+                for (s, &u) in profile.iter_mut().zip(&distinct) {
+                    *s += u as f64;
+                }
+            }
             if rep.reweighted {
                 d.ess.push(rep.ess);
                 d.unique.push(rep.unique_ancestors);
@@ -169,6 +201,9 @@ fn run_fastslam<S: LandmarkStore>(
             covs.extend(std::iter::repeat_n(est.cov, fix_at[k + j]));
         }
         k += seg.len;
+    }
+    if full_depth > 0 {
+        d.distinct_ancestors = profile.iter().map(|s| s / full_depth as f64).collect();
     }
     f.check_covariances()?;
     d.association = Some(f.association_counts());
@@ -293,6 +328,8 @@ fn finish(
         ess_before_resample: d.ess,
         unique_after_resample: d.unique,
         pose_spread: d.spread,
+        common_ancestor_lag: d.common_ancestor_lag,
+        distinct_ancestors: d.distinct_ancestors,
         generations: d.generations,
         optimizer: d.optimizer,
         association: d.association,
@@ -326,6 +363,8 @@ struct Diagnostics {
     ess: Vec<f64>,
     unique: Vec<usize>,
     spread: Vec<f64>,
+    common_ancestor_lag: Vec<Option<usize>>,
+    distinct_ancestors: Vec<f64>,
     generations: Vec<usize>,
     optimizer: Vec<OptimReport>,
     resamples: usize,
