@@ -185,12 +185,10 @@ pub struct AlgorithmSpec {
 }
 
 impl AlgorithmSpec {
-    /// Whether the filter has no particles (its particle count is a dummy).
+    /// Whether the filter has no particles (one job per run; its records
+    /// carry the placeholder count 1).
     pub fn particle_free(&self) -> bool {
-        matches!(
-            self.filter.as_str(),
-            "ekf-slam" | "smoother" | "causal-smoother"
-        )
+        is_particle_free(&self.filter)
     }
 
     /// The particle count as shown in a table (`""`, rendered "—", for a
@@ -202,6 +200,12 @@ impl AlgorithmSpec {
             particles.to_string()
         }
     }
+}
+
+/// Whether `filter` is an estimator without particles (EKF-SLAM, the
+/// smoothers): one job per run, recorded with the placeholder count 1.
+fn is_particle_free(filter: &str) -> bool {
+    matches!(filter, "ekf-slam" | "smoother" | "causal-smoother")
 }
 
 /// Which runs Figs. 2–4 show.
@@ -591,7 +595,21 @@ impl Experiment {
                     ),
                 ));
             }
-            let particles = a.particles.unwrap_or_else(|| raw.particles.clone());
+            // an estimator without particles (EKF-SLAM, the smoothers) runs
+            // once per run: it takes no particle count
+            let particles = match (a.particles, is_particle_free(&a.filter)) {
+                (None, true) => vec![1],
+                (Some(_), true) => {
+                    return Err(Error::config(
+                        f("particles"),
+                        format!(
+                            "`{}` has no particles: leave `particles` out of its entry",
+                            a.filter
+                        ),
+                    ));
+                }
+                (p, false) => p.unwrap_or_else(|| raw.particles.clone()),
+            };
             counts(&particles, &f("particles"))?;
             let alg_runs = match a.runs {
                 Some(r) => {
@@ -1045,6 +1063,19 @@ mod tests {
             Error::File { reason, .. } => reason.clone(),
             other => panic!("unexpected {other:?}"),
         }
+    }
+
+    #[test]
+    fn an_estimator_without_particles_takes_no_particle_count() {
+        let ekf = BASE.to_string() + "[[algorithms]]\nname = \"E\"\nfilter = \"ekf-slam\"\n";
+        let e = load(&ekf).unwrap();
+        assert_eq!(e.algorithms[1].particles, vec![1]);
+        assert!(e.algorithms[1].particle_free());
+        assert_eq!(e.algorithms[0].particles, vec![5, 10]);
+        let given = ekf + "particles = [1]\n";
+        let err = load(&given).unwrap_err();
+        assert_eq!(field(&err), "algorithms[1].particles");
+        assert!(err.to_string().contains("has no particles"), "{err}");
     }
 
     #[test]

@@ -37,7 +37,6 @@ name = "FastSLAM 2.0"
 [[algorithms]]
 name = "EKF-SLAM"
 filter = "ekf-slam"
-particles = [1]
 "#;
 
 fn copy_dir(from: &Path, to: &Path) {
