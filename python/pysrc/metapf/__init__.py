@@ -210,6 +210,7 @@ _ARRAYS = (
     "pose_spread",
     "generations",
     "map",
+    "distinct_ancestors",
 )
 
 
@@ -233,7 +234,9 @@ def run_slam(
     Returns a dict: ``robot_rmse``, ``landmark_rmse`` (floats), ``estimates``
     (K x 3 poses at the truth fixes), ``path`` (the pose after every event),
     ``pe`` (K x 3: ``|ex|``, ``|ey|``, Euclidean, eq. 22), ``nees``, ``ess_before_resample``,
-    ``unique_after_resample``, ``pose_spread``, ``generations``, ``map``
+    ``unique_after_resample``, ``pose_spread``, ``generations``,
+    ``distinct_ancestors`` (path degeneracy: mean distinct ancestors 1–50
+    scans back), ``common_ancestor_lag`` (per scan, NaN beyond 50), ``map``
     (estimated landmarks), ``landmark_estimates`` (per true landmark, NaN
     where never observed), the optimiser reports and the rest of metapf's
     ``RunResult``.
@@ -256,6 +259,10 @@ def run_slam(
     for k in _ARRAYS:
         if k in r:
             r[k] = np.array([np.nan if v is None else v for v in r[k]] if k == "nees" else r[k], dtype=float)
+    if "common_ancestor_lag" in r:
+        r["common_ancestor_lag"] = np.array(
+            [np.nan if v is None else v for v in r["common_ancestor_lag"]], dtype=float
+        )
     for k in ("robot_rmse", "landmark_rmse"):
         r[k] = np.nan if r[k] is None else float(r[k])
     r["landmark_estimates"] = np.array(
