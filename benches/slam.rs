@@ -30,7 +30,7 @@ mod common {
 use common::cpu_time::CpuTime;
 use criterion::measurement::Measurement;
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use metapf::optim::de::DeConfig;
+use metapf::optim::algorithms::de::DeConfig;
 use metapf::optim::{WeightOptimizer, presets};
 use metapf::slam::fastslam::FastSlam;
 use metapf::slam::log::{Event, SlamLog};

@@ -20,8 +20,8 @@
 mod cli;
 
 use clap::Parser;
-use metapf::optim::de::strategy::*;
-use metapf::optim::de::{DeConfig, MdeConfig, StrategyEntry};
+use metapf::optim::algorithms::de::strategy::*;
+use metapf::optim::algorithms::de::{DeConfig, MdeConfig, StrategyEntry};
 use metapf::optim::objective::{Ackley, Objective, Rastrigin, Rosenbrock, Sphere};
 use metapf::optim::{Param, WeightOptimizer, minimize, presets};
 use rayon::prelude::*;

@@ -49,7 +49,7 @@
 //! | [`rng`], [`num`], [`error`] | seeded random streams, angle and float helpers, the error type |
 //! | [`memory`] | sizes checked against the machine's memory before they are allocated |
 //! | [`particles`], [`resample`] | the weighted particle set (log-sum-exp weights, ESS) and four resamplers |
-//! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), DE/MDE, PSO, GA, DE-MC, configs, the conformance kit |
+//! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), the built-in DE/MDE, PSO, GA, DE-MC ([`optim::algorithms`]), configs, the conformance kit |
 //! | [`model`] | state models ([`model::StateModel`]: three methods), proposals, a model library |
 //! | [`observe`] | what a filter step reports to its observers |
 //! | [`filter`] | the generic particle filter ([`filter::FilterBuilder`]) |

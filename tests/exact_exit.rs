@@ -5,8 +5,8 @@
 mod slam_common;
 
 use metapf::Result;
-use metapf::optim::de::strategy::Rand1;
-use metapf::optim::de::{DeConfig, DeEngine, MdeConfig, StrategyEntry, StrategyPlan};
+use metapf::optim::algorithms::de::strategy::Rand1;
+use metapf::optim::algorithms::de::{DeConfig, DeEngine, MdeConfig, StrategyEntry, StrategyPlan};
 use metapf::optim::engine::search;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::optim::{

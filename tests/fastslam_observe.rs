@@ -6,7 +6,7 @@
 
 mod slam_common;
 
-use metapf::optim::de::DeConfig;
+use metapf::optim::algorithms::de::DeConfig;
 use metapf::optim::{Termination, presets};
 use metapf::particles::unique_count;
 use metapf::slam::config::Algorithm;

@@ -6,14 +6,16 @@
 mod optim_common;
 
 use metapf::Error;
+use metapf::optim::algorithms::de::strategy::*;
+use metapf::optim::algorithms::de::{
+    DeConfig, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry,
+};
+use metapf::optim::algorithms::demc::{DeMcConfig, Epsilon};
+use metapf::optim::algorithms::ga::{Crossover, GaConfig};
+use metapf::optim::algorithms::pso::PsoConfig;
 use metapf::optim::config::{
     from_file, from_json_str, from_toml_str, to_json_string, to_toml_string,
 };
-use metapf::optim::de::strategy::*;
-use metapf::optim::de::{DeConfig, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry};
-use metapf::optim::demc::{DeMcConfig, Epsilon};
-use metapf::optim::ga::{Crossover, GaConfig};
-use metapf::optim::pso::PsoConfig;
 use metapf::optim::{
     EarlyStop, Param, Scope, WeightOptimizer, minimize, objective::Rastrigin, presets,
 };

@@ -1,7 +1,7 @@
 //! Every built-in optimiser passes the conformance kit (`optim::testing`).
 
-use metapf::optim::de::strategy::builtin;
-use metapf::optim::de::{DeConfig, MdeConfig};
+use metapf::optim::algorithms::de::strategy::builtin;
+use metapf::optim::algorithms::de::{DeConfig, MdeConfig};
 use metapf::optim::prelude::*;
 use metapf::optim::presets;
 use metapf::optim::testing::check_optimizer;
@@ -26,13 +26,13 @@ fn presets_pass_the_kit() {
     );
     check_optimizer(&presets::ga(), &[("type = \"ga\"\nnp = 1", "np")]);
     // PSO and GA over the particle set: row i in particle i's box
-    let pso = metapf::optim::pso::PsoConfig {
+    let pso = metapf::optim::algorithms::pso::PsoConfig {
         scope: Scope::ParticleSet,
         g_max: 30,
         ..presets::pso()
     };
     check_optimizer(&pso, &[]);
-    let ga = metapf::optim::ga::GaConfig {
+    let ga = metapf::optim::algorithms::ga::GaConfig {
         scope: Scope::ParticleSet,
         g_max: 30,
         ..presets::ga()

@@ -5,8 +5,8 @@
 mod optim_common;
 
 use metapf::num::wrap_angle;
-use metapf::optim::de::strategy::*;
-use metapf::optim::de::{
+use metapf::optim::algorithms::de::strategy::*;
+use metapf::optim::algorithms::de::{
     DeEngine, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
 };
 use metapf::optim::objective::Sphere;
@@ -310,7 +310,7 @@ fn every_strategy_solves_the_10d_sphere_within_its_budget() {
         } else {
             20_000
         };
-        let de = metapf::optim::de::DeConfig {
+        let de = metapf::optim::algorithms::de::DeConfig {
             strategy: s.clone(),
             f: Param::Fixed(0.7),
             cr: Param::Fixed(0.5),

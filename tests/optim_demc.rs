@@ -5,7 +5,7 @@
 mod optim_common;
 
 use metapf::Error;
-use metapf::optim::demc::{DeMcConfig, Epsilon};
+use metapf::optim::algorithms::demc::{DeMcConfig, Epsilon};
 use metapf::optim::{GenomeProblem, WeightOptimizer};
 use metapf::rng::stream;
 use optim_common::{Bowls, run_once};

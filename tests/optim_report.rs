@@ -4,9 +4,9 @@
 
 mod optim_common;
 
-use metapf::optim::de::DeConfig;
-use metapf::optim::demc::DeMcConfig;
-use metapf::optim::pso::PsoConfig;
+use metapf::optim::algorithms::de::DeConfig;
+use metapf::optim::algorithms::demc::DeMcConfig;
+use metapf::optim::algorithms::pso::PsoConfig;
 use metapf::optim::{
     EarlyStop, Evaluator, Limits, OptimReport, SearchPopulation, Termination, WeightOptimizer,
     presets,
@@ -193,7 +193,7 @@ fn last_decrease(start: f64, trace: &[f64]) -> usize {
 
 #[test]
 fn last_improvement_is_the_last_generation_that_lowered_the_best() {
-    use metapf::optim::ga::GaConfig;
+    use metapf::optim::algorithms::ga::GaConfig;
     let de = DeConfig {
         g_max: 200,
         ..presets::de_fastslam()

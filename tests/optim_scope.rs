@@ -6,10 +6,10 @@ mod optim_common;
 
 use metapf::filter::FilterBuilder;
 use metapf::model::library::Ungm;
-use metapf::optim::de::{DeConfig, MdeConfig};
-use metapf::optim::demc::DeMcConfig;
-use metapf::optim::ga::{Crossover, GaConfig};
-use metapf::optim::pso::PsoConfig;
+use metapf::optim::algorithms::de::{DeConfig, MdeConfig};
+use metapf::optim::algorithms::demc::DeMcConfig;
+use metapf::optim::algorithms::ga::{Crossover, GaConfig};
+use metapf::optim::algorithms::pso::PsoConfig;
 use metapf::optim::{
     GenomeProblem, Scope, WeightOptimizer, WeightUpdate, minimize, objective::Sphere, presets,
 };

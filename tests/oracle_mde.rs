@@ -12,8 +12,10 @@
 
 mod optim_common;
 
-use metapf::optim::de::strategy::{Best1, Best1Ldif, CurrentToBest1, DifferenceRanking, Rand1};
-use metapf::optim::de::{
+use metapf::optim::algorithms::de::strategy::{
+    Best1, Best1Ldif, CurrentToBest1, DifferenceRanking, Rand1,
+};
+use metapf::optim::algorithms::de::{
     DeEngine, MdeConfig, PhaseUnit, SelectionScore, StrategyEntry, StrategyPlan,
 };
 use metapf::optim::{Evaluator, Param, SearchPopulation, minimize};

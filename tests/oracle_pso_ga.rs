@@ -1,5 +1,5 @@
 //! PSO and GA against an independent implementation of their equations
-//! (the module docs of `optim::pso` and `optim::ga`), written here from
+//! (the module docs of `optim::algorithms::pso` and `optim::algorithms::ga`), written here from
 //! those equations with the random draws replicated from the same seeded
 //! stream, compared bit for bit after one and after several generations.
 //!
@@ -25,9 +25,9 @@
 //! replaces the old one.
 
 use metapf::num::wrap_angle;
+use metapf::optim::algorithms::ga::{Crossover, GaConfig};
+use metapf::optim::algorithms::pso::PsoConfig;
 use metapf::optim::engine::{self, Engine};
-use metapf::optim::ga::{Crossover, GaConfig};
-use metapf::optim::pso::PsoConfig;
 use metapf::optim::{Evaluator, Limits, SearchPopulation};
 use metapf::rand::RngExt;
 use metapf::rand_distr::StandardNormal;

@@ -12,11 +12,11 @@
 //! | type | config type | what |
 //! |---|---|---|
 //! | `none` | [`NoOptimizer`] | the plain filter |
-//! | `de` | [`de::DeConfig`] | single-strategy DE (DE-FastSLAM) |
-//! | `mde` | [`de::MdeConfig`] | multi-strategy DE (MDE-FastSLAM 2.0) |
-//! | `pso` | [`pso::PsoConfig`] | particle swarm (PSO-FastSLAM) |
-//! | `ga` | [`ga::GaConfig`] | real-coded GA (GA-FastSLAM) |
-//! | `de-mc` | [`demc::DeMcConfig`] | DE-MC Metropolis move (ter Braak 2006) |
+//! | `de` | [`algorithms::de::DeConfig`] | single-strategy DE (DE-FastSLAM) |
+//! | `mde` | [`algorithms::de::MdeConfig`] | multi-strategy DE (MDE-FastSLAM 2.0) |
+//! | `pso` | [`algorithms::pso::PsoConfig`] | particle swarm (PSO-FastSLAM) |
+//! | `ga` | [`algorithms::ga::GaConfig`] | real-coded GA (GA-FastSLAM) |
+//! | `de-mc` | [`algorithms::demc::DeMcConfig`] | DE-MC Metropolis move (ter Braak 2006) |
 //!
 //! [`presets`] builds the paper's configurations; [`minimize`] runs the same
 //! engines on a plain function ([`objective`]).
@@ -30,20 +30,17 @@
 //! | [`engine`] | the [`engine::Engine`] trait, the generation loop, limits, statistics |
 //! | [`scope`] | how an engine meets the particle set ([`Scope`], [`run_scoped`], [`Searcher`]) |
 //! | [`walker`] | writing an optimiser; single-solution moves ([`per_particle`]) |
-//! | [`de`], [`pso`], [`ga`], [`demc`] | the built-in algorithms |
+//! | [`algorithms`] | the built-in algorithms: [`algorithms::de`], [`algorithms::pso`], [`algorithms::ga`], [`algorithms::demc`] |
 //! | [`config`], [`presets`] | config files; the paper's configurations |
 //! | [`objective`] | plain-function minimisation and test functions |
 //! | [`testing`] | the conformance kit |
 
+pub mod algorithms;
 pub mod config;
-pub mod de;
-pub mod demc;
 pub mod engine;
-pub mod ga;
 pub mod objective;
 mod param;
 pub mod presets;
-pub mod pso;
 mod report;
 pub mod scope;
 mod search;
@@ -65,8 +62,8 @@ pub use walker::{Walker, per_particle};
 /// `use metapf::optim::prelude::*;` (see [`walker`]). It re-exports
 /// nothing from the filter or model layers.
 pub mod prelude {
-    pub use super::de::strategy::{MutationContext, MutationStrategy};
-    pub use super::de::{DeConfig, MdeConfig, StrategyEntry};
+    pub use super::algorithms::de::strategy::{MutationContext, MutationStrategy};
+    pub use super::algorithms::de::{DeConfig, MdeConfig, StrategyEntry};
     pub use super::objective::{Objective, Sphere};
     pub use super::{
         EarlyStop, Engine, Evaluator, Generation, GenomeProblem, Limits, OptimReport, Param,

@@ -1,10 +1,10 @@
 //! The paper's optimiser configurations, and every built-in optimiser by
 //! name.
 
-use super::de::{DeConfig, MdeConfig};
-use super::demc::DeMcConfig;
-use super::ga::GaConfig;
-use super::pso::PsoConfig;
+use super::algorithms::de::{DeConfig, MdeConfig};
+use super::algorithms::demc::DeMcConfig;
+use super::algorithms::ga::GaConfig;
+use super::algorithms::pso::PsoConfig;
 use super::{NoOptimizer, WeightOptimizer};
 use crate::error::{Error, Result};
 

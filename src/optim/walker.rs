@@ -130,7 +130,7 @@
 //! ([`crate::slam::fastslam::FastSlamBuilder`]).
 //!
 //! A mutation strategy for the DE engine is smaller still: see
-//! [`super::de::strategy`].
+//! [`super::algorithms::de::strategy`].
 
 use super::scope::check_shapes;
 use super::search::repair_gene;

@@ -33,7 +33,7 @@
 //! crate too (typetag registers it when that crate is linked):
 //!
 //! ```
-//! use metapf::optim::de::strategy::{MutationContext, MutationStrategy};
+//! use metapf::optim::algorithms::de::strategy::{MutationContext, MutationStrategy};
 //! use serde::{Deserialize, Serialize};
 //!
 //! /// DE/rand-to-best/1: `v = x_r1 + F·(x_best − x_r1) + F·(x_r2 − x_r3)`.
@@ -100,7 +100,7 @@ pub fn builtin() -> Vec<Box<dyn MutationStrategy>> {
 /// The `type` tag a strategy is written with in a config (e.g. `rand/1`).
 ///
 /// ```
-/// use metapf::optim::de::strategy::{Best1Ldif, tag};
+/// use metapf::optim::algorithms::de::strategy::{Best1Ldif, tag};
 /// assert_eq!(tag(&Best1Ldif::default()), "best/1-ldif");
 /// ```
 pub fn tag(strategy: &dyn MutationStrategy) -> String {

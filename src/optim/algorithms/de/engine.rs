@@ -53,10 +53,10 @@ struct EntryMeta {
 /// (row, genome), as everywhere in this crate.
 ///
 /// ```
-/// use metapf::optim::de::{DeEngine, StrategyEntry, StrategyPlan};
+/// use metapf::optim::algorithms::de::{DeEngine, StrategyEntry, StrategyPlan};
 /// use metapf::optim::engine::search;
 /// use metapf::optim::{Evaluator, Limits, SearchPopulation};
-/// use metapf::optim::de::strategy::Rand1;
+/// use metapf::optim::algorithms::de::strategy::Rand1;
 /// use metapf::rng::stream;
 ///
 /// let de = DeEngine::new(vec![StrategyEntry::new(Rand1 {}, 0.5, 0.9)], 20, StrategyPlan::Fixed(0))?;

@@ -25,9 +25,9 @@
 //! `stream(seed, [OPTIMISE, step, i])`), so results do not depend on the
 //! thread count.
 
-use super::scope::check_shapes;
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
+use crate::optim::scope::check_shapes;
 use crate::optim::search::diff;
 use crate::optim::{
     GenomeProblem, OptimReport, Population, StepContext, Termination, WeightOptimizer,

@@ -31,7 +31,7 @@ pub enum PhaseUnit {
     FilterSteps,
 }
 
-/// Which strategy a [`crate::optim::de::DeEngine`] lets each target use.
+/// Which strategy a [`crate::optim::algorithms::de::DeEngine`] lets each target use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StrategyPlan {
     /// Always strategy `s` (single-strategy DE, or a locked winner).
