@@ -20,10 +20,10 @@ use criterion::measurement::{Measurement, WallTime};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::slam::association::Association;
 use metapf::slam::config::{Algorithm, SlamConfig};
-use metapf::slam::fastslam::FastSlam;
+use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::log::Event;
 
-use metapf::slam::store::{LandmarkStore, TreeStore};
+use metapf::slam::maps::store::{LandmarkStore, TreeStore};
 use std::hint::black_box;
 
 /// Observation steps per iteration.

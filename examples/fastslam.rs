@@ -16,9 +16,9 @@ mod cli;
 use clap::Parser;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::slam::log::SlamLog;
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

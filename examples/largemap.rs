@@ -22,11 +22,11 @@ mod cli;
 use clap::{Parser, ValueEnum};
 use metapf::Result;
 use metapf::slam::config::Algorithm;
-use metapf::slam::fastslam::FastSlam;
+use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::largemap::Corridor;
+use metapf::slam::maps::store::{FlatStore, LandmarkStore, TreeStore};
 use metapf::slam::run::SlamConfig;
-use metapf::slam::sim::{SimConfig, simulate};
-use metapf::slam::store::{FlatStore, LandmarkStore, TreeStore};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Store {

@@ -15,7 +15,7 @@
 //! ([`VictoriaPark::to_timed_log`]) that every filter runs on unchanged,
 //! with the same noise and association for all of them:
 //!
-//! - vehicle: Ackermann with the laser offset ([`metapf::slam::ackermann::Ackermann::victoria_park`]);
+//! - vehicle: Ackermann with the laser offset ([`metapf::slam::simulation::ackermann::Ackermann::victoria_park`]);
 //! - `Q = diag(0.5 m/s, 3°)²`, `R = diag(1 m, 2°)²`: see
 //!   [`LogConfig`] for the reasons;
 //! - unknown association with the parameters of [`victoria::association`]
@@ -48,7 +48,7 @@ use metapf::optim::EarlyStop;
 use metapf::optim::WeightOptimizer;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
 use metapf::slam::run::{Algorithm, SlamConfig, run};
-use metapf::slam::vehicle::Pose;
+use metapf::slam::simulation::vehicle::Pose;
 use nalgebra::Vector2;
 
 #[derive(Parser, Debug)]

@@ -29,7 +29,7 @@ pub enum Error {
     },
     /// The filter's state became unusable: particle weights that cannot be
     /// normalised (all `-inf` or NaN), or a covariance that is no longer
-    /// symmetric positive definite ([`crate::slam::spd`]).
+    /// symmetric positive definite ([`crate::slam::estimators::spd`]).
     Degenerate {
         /// At which step.
         step: usize,

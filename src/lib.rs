@@ -54,7 +54,7 @@
 //! | [`observe`] | what a filter step reports to its observers |
 //! | [`filter`] | the generic particle filter ([`filter::FilterBuilder`]) |
 //! | [`kalman`] | the exact Kalman filter (a reference for tests) |
-//! | [`slam`] | the SLAM models: simulator and maps, FastSLAM 1.0/2.0, EKF-SLAM, the smoother, association |
+//! | [`slam`] | SLAM, grouped by role: [`slam::run`] and its settings, [`slam::simulation`], [`slam::maps`] (the true map, landmark storage), [`slam::association`], [`slam::estimators`] (FastSLAM 1.0/2.0, EKF-SLAM, the smoothers) |
 //! | [`metrics`] | PE (eq. 22), RMSE, NEES, rigid alignment |
 //! | [`dataset`] | recorded data sets (Victoria Park) |
 //!

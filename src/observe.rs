@@ -1,6 +1,6 @@
 //! One step report and one observer interface for both filters, the
 //! generic [`crate::filter::ParticleFilter`] and
-//! [`crate::slam::fastslam::FastSlam`]: each step returns a [`StepReport`],
+//! [`crate::slam::estimators::fastslam::FastSlam`]: each step returns a [`StepReport`],
 //! and every [`Observer`] added to the filter sees it with the weighted
 //! particle set, without the filter knowing what it collects (argmin's
 //! observer style).

@@ -59,10 +59,10 @@ impl Drop for CleanUpperOnDrop {
 #[cfg(test)]
 mod tests {
     use super::clear_upper_state;
-    use crate::slam::ekf::run_ekf;
-    use crate::slam::map::Map;
-    use crate::slam::sim::{SimConfig, simulate};
-    use crate::slam::smoother::{SolverOptions, smooth};
+    use crate::slam::estimators::ekf::run_ekf;
+    use crate::slam::estimators::smoother::{SolverOptions, smooth};
+    use crate::slam::maps::map::Map;
+    use crate::slam::simulation::sim::{SimConfig, simulate};
     use faer::linalg::matmul::matmul;
     use faer::{Accum, Mat, Par};
 

@@ -3,7 +3,7 @@
 //! maps, a directory given as a map file.
 
 use metapf::dataset::victoria::{self, VictoriaPark};
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

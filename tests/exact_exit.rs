@@ -15,7 +15,7 @@ use metapf::optim::{
 };
 use metapf::rng::stream;
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
-use metapf::slam::sim::SimConfig;
+use metapf::slam::simulation::sim::SimConfig;
 use serde::{Deserialize, Serialize};
 use slam_common::{cfg, truncated};
 use std::sync::{Arc, Mutex};

@@ -83,8 +83,8 @@ fn sizes_beyond_the_machine_are_refused_naming_the_option() {
 
 #[test]
 fn a_course_with_no_length_is_refused() {
-    use metapf::slam::map::Map;
-    use metapf::slam::sim::{SimConfig, simulate};
+    use metapf::slam::maps::map::Map;
+    use metapf::slam::simulation::sim::{SimConfig, simulate};
     use nalgebra::Vector2;
     let map = Map::new(vec![Vector2::new(10.0, 10.0)], vec![Vector2::zeros()]).unwrap();
     let log = simulate(&map, &SimConfig::paper(), 1).unwrap();

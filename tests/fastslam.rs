@@ -6,13 +6,13 @@ mod slam_common;
 
 use approx::assert_abs_diff_eq;
 use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
-use metapf::slam::fastslam::FastSlam;
-use metapf::slam::fastslam::feature::{init_landmark, is_pd2, update_landmark};
+use metapf::slam::estimators::fastslam::FastSlam;
+use metapf::slam::estimators::fastslam::feature::{init_landmark, is_pd2, update_landmark};
 use metapf::slam::log::{Event, Measurement, SlamLog};
+use metapf::slam::maps::store::{FlatStore, Landmark, LandmarkStore, TreeStore};
 use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
-use metapf::slam::sim::SimConfig;
-use metapf::slam::store::{FlatStore, Landmark, LandmarkStore, TreeStore};
-use metapf::slam::vehicle::{Bicycle, Pose};
+use metapf::slam::simulation::sim::SimConfig;
+use metapf::slam::simulation::vehicle::{Bicycle, Pose};
 use metapf::{Error, Result};
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -231,7 +231,7 @@ fn tree_and_flat_stores_give_identical_results() {
 fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
     use metapf::slam::association::Association;
     use metapf::slam::largemap::Corridor;
-    use metapf::slam::sim::simulate;
+    use metapf::slam::simulation::sim::simulate;
     let unknown = |store| SlamConfig {
         store,
         association: Association::unknown(),
@@ -263,7 +263,7 @@ fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
         f
     }
     // Mapped before: each landmark seen twice, so none is tentative.
-    fn prior<S: LandmarkStore>(c: &Corridor, map: &metapf::slam::map::Map) -> S {
+    fn prior<S: LandmarkStore>(c: &Corridor, map: &metapf::slam::maps::map::Map) -> S {
         let mut p: S = c.prior_map(map, 0.01);
         p.for_each_mut(|_, lm| lm.seen = 2);
         p

@@ -6,9 +6,9 @@ mod slam_common;
 
 use metapf::rng::{purpose, stream};
 use metapf::slam::log::{Event, Measurement, SlamLog};
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, Association, SlamConfig, run};
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 use rand::RngExt;
 use slam_common::{cfg, truncated};
 use std::collections::BTreeSet;
@@ -63,8 +63,8 @@ fn fastslam2_resamples_less_than_fastslam1() {
 fn proposal_narrowing(sim: &SimConfig, seed: u64, events: usize) -> [f64; 3] {
     use metapf::slam::association::{Associated, associate_known};
     use metapf::slam::config::Algorithm;
-    use metapf::slam::fastslam::{FastSlam, fs2};
-    use metapf::slam::store::TreeStore;
+    use metapf::slam::estimators::fastslam::{FastSlam, fs2};
+    use metapf::slam::maps::store::TreeStore;
     let log = truncated(sim, seed, events);
     let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg(10, seed)).unwrap();
     let mut assoc = Associated::default();
@@ -273,9 +273,9 @@ fn fastslam2_is_more_accurate_than_fastslam1_with_poor_odometry() {
 #[ignore = "sixty full loops; run with --release -- --ignored"]
 fn full_loops_stay_finite_and_positive_definite() {
     use metapf::slam::config::Algorithm;
-    use metapf::slam::fastslam::FastSlam;
-    use metapf::slam::fastslam::feature::is_pd2;
-    use metapf::slam::store::{LandmarkStore, TreeStore};
+    use metapf::slam::estimators::fastslam::FastSlam;
+    use metapf::slam::estimators::fastslam::feature::is_pd2;
+    use metapf::slam::maps::store::{LandmarkStore, TreeStore};
     for seed in 0..30 {
         let log = simulate(&Map::builtin(), &SimConfig::paper(), 200 + seed).unwrap();
         for v in [Algorithm::FastSlam1, Algorithm::FastSlam2] {

@@ -10,10 +10,10 @@ use metapf::optim::algorithms::de::DeConfig;
 use metapf::optim::{Termination, presets};
 use metapf::particles::unique_count;
 use metapf::slam::config::Algorithm;
-use metapf::slam::fastslam::{FastSlam, FastSlamBuilder, History, StepReport};
+use metapf::slam::estimators::fastslam::{FastSlam, FastSlamBuilder, History, StepReport};
+use metapf::slam::maps::store::TreeStore;
 use metapf::slam::run::{SlamConfig, run};
-use metapf::slam::sim::SimConfig;
-use metapf::slam::store::TreeStore;
+use metapf::slam::simulation::sim::SimConfig;
 use slam_common::{cfg, truncated};
 use std::sync::{Arc, Mutex};
 

@@ -9,9 +9,9 @@
 //! prints per-seed figures and the summary. Needs the shared data
 //! (`../shared/data`); returns early with a message when it is absent.
 
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::Path;
 
 const MAT: &str = concat!(

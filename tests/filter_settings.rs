@@ -5,10 +5,10 @@
 use metapf::filter::{FilterBuilder, FilterSettings};
 use metapf::model::library::Ungm;
 use metapf::optim::config::from_toml_str;
-use metapf::slam::fastslam::FastSlamBuilder;
-use metapf::slam::map::Map;
-use metapf::slam::sim::{SimConfig, simulate};
-use metapf::slam::store::TreeStore;
+use metapf::slam::estimators::fastslam::FastSlamBuilder;
+use metapf::slam::maps::map::Map;
+use metapf::slam::maps::store::TreeStore;
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 #[test]
 fn both_filters_refuse_a_bad_setting_with_the_same_error() {

@@ -7,7 +7,7 @@
 //! to fuzz longer): 200 per property, 8 properties (1,600 cases).
 
 use metapf::dataset::victoria::{self, VictoriaPark};
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -9,8 +9,8 @@
 //! and converge to it at first order over a fixed time.
 
 use metapf::num::wrap_angle;
-use metapf::slam::ackermann::Ackermann;
-use metapf::slam::vehicle::{Control, Pose, VehicleModel};
+use metapf::slam::simulation::ackermann::Ackermann;
+use metapf::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 use nalgebra::Vector2;
 
 /// The laser pose after `t` seconds of constant encoder speed `ve` and

@@ -5,10 +5,10 @@
 //! batch one on the same data (they agree to first order in the step).
 
 use metapf::num::wrap_angle;
-use metapf::slam::ekf::{Ekf, UpdateMode};
+use metapf::slam::estimators::ekf::{Ekf, UpdateMode};
 use metapf::slam::log::Measurement;
-use metapf::slam::sensor::observe;
-use metapf::slam::vehicle::{Bicycle, Control, Pose};
+use metapf::slam::simulation::sensor::observe;
+use metapf::slam::simulation::vehicle::{Bicycle, Control, Pose};
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2};
 
 fn state(ekf: &Ekf) -> (DVector<f64>, DMatrix<f64>) {

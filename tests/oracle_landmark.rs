@@ -12,14 +12,16 @@
 
 use metapf::num::wrap_angle;
 use metapf::rng::stream;
-use metapf::slam::fastslam::Particle;
-use metapf::slam::fastslam::feature::{feature_log_likelihood, init_landmark, update_landmark};
-use metapf::slam::fastslam::fs2::{ProposalGaussians, propose};
-use metapf::slam::fastslam::gauss::PoseGaussian;
+use metapf::slam::estimators::fastslam::Particle;
+use metapf::slam::estimators::fastslam::feature::{
+    feature_log_likelihood, init_landmark, update_landmark,
+};
+use metapf::slam::estimators::fastslam::fs2::{ProposalGaussians, propose};
+use metapf::slam::estimators::fastslam::gauss::PoseGaussian;
 use metapf::slam::log::Measurement;
-use metapf::slam::sensor::{innovation, inverse_observe, observe};
-use metapf::slam::store::{Landmark, LandmarkStore, TreeStore};
-use metapf::slam::vehicle::Pose;
+use metapf::slam::maps::store::{Landmark, LandmarkStore, TreeStore};
+use metapf::slam::simulation::sensor::{innovation, inverse_observe, observe};
+use metapf::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// `∂h/∂landmark` by central differences of `observe` (bearing differences

@@ -4,7 +4,7 @@
 //! diagonal-only or transposed solve gives a different number).
 
 use metapf::metrics::{nees2, nees3, positioning_error, rmse};
-use metapf::slam::ekf::EkfOutput;
+use metapf::slam::estimators::ekf::EkfOutput;
 use metapf::slam::log::Fix;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use std::f64::consts::PI;

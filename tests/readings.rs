@@ -4,13 +4,13 @@
 
 mod slam_common;
 
-use metapf::slam::fastslam::FastSlam;
+use metapf::slam::estimators::fastslam::FastSlam;
+use metapf::slam::maps::store::{LandmarkStore, TreeStore};
 use metapf::slam::run::{
     Algorithm, FitnessCovariance, OptimizerOrder, ResampleRule, RunResult, ScoredEstimate,
     SearchBox, SlamConfig, run,
 };
-use metapf::slam::sim::SimConfig;
-use metapf::slam::store::{LandmarkStore, TreeStore};
+use metapf::slam::simulation::sim::SimConfig;
 use slam_common::{cfg, truncated};
 
 fn untimed(mut r: RunResult) -> String {

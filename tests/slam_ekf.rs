@@ -3,11 +3,11 @@
 
 use approx::assert_abs_diff_eq;
 use metapf::Error;
-use metapf::slam::ekf::{Ekf, EkfOptions, UpdateMode, run_ekf, run_ekf_with};
+use metapf::slam::estimators::ekf::{Ekf, EkfOptions, UpdateMode, run_ekf, run_ekf_with};
 use metapf::slam::log::{Event, Measurement, SlamLog};
-use metapf::slam::map::Map;
-use metapf::slam::sim::{SimConfig, simulate};
-use metapf::slam::vehicle::{Bicycle, Control, Pose};
+use metapf::slam::maps::map::Map;
+use metapf::slam::simulation::sim::{SimConfig, simulate};
+use metapf::slam::simulation::vehicle::{Bicycle, Control, Pose};
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2};
 
 mod slam_common;
@@ -371,13 +371,13 @@ fn nearest_neighbour_associates_gates_and_creates() {
     // the map about the true one
     let log = simulate(&Map::builtin(), &SimConfig::paper(), 3).unwrap();
     let known = run_ekf(&log).unwrap();
-    let unknown = metapf::slam::ekf::run_ekf_associating(
+    let unknown = metapf::slam::estimators::ekf::run_ekf_associating(
         &log,
         &EkfOptions::default(),
         &Association::unknown(),
     )
     .unwrap();
-    let rmse = |out: &metapf::slam::ekf::EkfOutput| {
+    let rmse = |out: &metapf::slam::estimators::ekf::EkfOutput| {
         (out.estimates
             .iter()
             .zip(&log.truth)
@@ -395,9 +395,12 @@ fn nearest_neighbour_associates_gates_and_creates() {
         "{mapped} landmarks for {truth}"
     );
     // known association through the new entry point is the old one, bit for bit
-    let again =
-        metapf::slam::ekf::run_ekf_associating(&log, &EkfOptions::default(), &Association::Known)
-            .unwrap();
+    let again = metapf::slam::estimators::ekf::run_ekf_associating(
+        &log,
+        &EkfOptions::default(),
+        &Association::Known,
+    )
+    .unwrap();
     assert_eq!(again, known);
 }
 

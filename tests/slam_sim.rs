@@ -3,9 +3,9 @@
 use metapf::Error;
 use metapf::rng::{purpose, stream};
 use metapf::slam::log::Event;
-use metapf::slam::map::Map;
-use metapf::slam::sensor::observe;
-use metapf::slam::sim::{CONTROL_NOISE, SimConfig, simulate, simulate_detailed};
+use metapf::slam::maps::map::Map;
+use metapf::slam::simulation::sensor::observe;
+use metapf::slam::simulation::sim::{CONTROL_NOISE, SimConfig, simulate, simulate_detailed};
 use nalgebra::Vector2;
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -169,7 +169,7 @@ fn control_noise_comes_from_the_data_stream_only() {
         ..cfg
     };
     let sim2 = simulate_detailed(&Map::builtin(), &other, seed).unwrap();
-    let c = |s: &metapf::slam::sim::Simulation| -> Vec<_> {
+    let c = |s: &metapf::slam::simulation::sim::Simulation| -> Vec<_> {
         s.log
             .events
             .iter()

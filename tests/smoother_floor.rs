@@ -6,10 +6,10 @@
 //! Reads `../shared/data/example_webmap.mat` and returns early with a
 //! message when it is absent; prints the per-seed robot RMSE.
 
-use metapf::slam::map::Map;
+use metapf::slam::estimators::smoother::{SolverOptions, smooth};
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
-use metapf::slam::sim::{SimConfig, simulate};
-use metapf::slam::smoother::{SolverOptions, smooth};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::PathBuf;
 
 fn paper_map() -> Option<Map> {

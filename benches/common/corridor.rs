@@ -4,8 +4,8 @@
 
 use metapf::slam::largemap::Corridor;
 use metapf::slam::log::{Event, SlamLog};
-use metapf::slam::map::Map;
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::maps::map::Map;
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 /// The corridor with `n` landmarks, its map, and the simulated log (data
 /// seed 1) up to and including its `steps`-th observation epoch.

@@ -122,7 +122,7 @@ impl ConfigSource {
 /// Where the map comes from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum MapSource {
-    /// The project's own map (`metapf::slam::map::Map::builtin`).
+    /// The project's own map (`metapf::slam::maps::map::Map::builtin`).
     Builtin,
     /// A `.mat` file or an `X_landmarks.csv` (with `X_waypoints.csv` beside it).
     File(PathBuf),
@@ -248,7 +248,7 @@ pub struct Experiment {
     /// Recorded data in place of a simulation (`[data]`); then `map`,
     /// `sim_preset` and `sim_overrides` are unused.
     pub recorded: Option<RecordedData>,
-    /// Simulator preset name (`metapf::slam::sim::SimConfig::preset`).
+    /// Simulator preset name (`metapf::slam::simulation::sim::SimConfig::preset`).
     pub sim_preset: String,
     /// Simulator fields overriding the preset.
     pub sim_overrides: toml::Table,
@@ -1096,9 +1096,9 @@ mod tests {
 
     #[test]
     fn sim_and_slam_tables_name_the_field() {
-        let mut t = to_table(&metapf::slam::sim::SimConfig::default(), "sim").unwrap();
+        let mut t = to_table(&metapf::slam::simulation::sim::SimConfig::default(), "sim").unwrap();
         t.insert("speed".into(), toml::Value::String("fast".into()));
-        let e = from_table::<metapf::slam::sim::SimConfig>(t, "sim").unwrap_err();
+        let e = from_table::<metapf::slam::simulation::sim::SimConfig>(t, "sim").unwrap_err();
         assert_eq!(field(&e), "sim.speed");
         assert!(e.to_string().contains("\"fast\""), "{e}");
     }

@@ -7,7 +7,7 @@
 //! - no record lost: one per job, manifest verified;
 //! - no NaN or infinity in any metric;
 //! - no covariance that is not symmetric positive definite: the filters
-//!   check it themselves (`metapf::slam::spd`: every landmark covariance of
+//!   check it themselves (`metapf::slam::estimators::spd`: every landmark covariance of
 //!   every particle, EKF-SLAM's full `P`) every 100 observation epochs and
 //!   at the end of each run, and fail the run (a lost record) if one is not;
 //! - the NEES is undefined only where the pose covariance is singular: for

@@ -15,9 +15,9 @@ use metapf::optim::{WeightOptimizer, config, minimize as rust_minimize, presets}
 
 use metapf::rng::{purpose, stream};
 use metapf::slam::log::SlamLog;
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig, run};
-use metapf::slam::sim::{SimConfig, simulate as rust_simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate as rust_simulate};
 mod asktell;
 
 use asktell::AskTell;

@@ -3,7 +3,7 @@
 //! from the initial pose and ignores every observation.
 
 use crate::slam::log::{Event, SlamLog};
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::vehicle::Pose;
 
 /// The dead-reckoned path of a log.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,7 +20,7 @@ pub struct DeadReckoning {
 /// ```
 /// use metapf::dataset::dead_reckoning::dead_reckoning;
 /// use metapf::slam::log::{Event, Fix, SlamLog};
-/// use metapf::slam::vehicle::{Bicycle, Control, Pose};
+/// use metapf::slam::simulation::vehicle::{Bicycle, Control, Pose};
 /// use nalgebra::{Matrix2, Vector2};
 /// use std::sync::Arc;
 /// let step = Event::Control { dt: 0.5, u: Control { v: 2.0, g: 0.0 } };

@@ -24,10 +24,10 @@ use serde::{Deserialize, Serialize};
 
 use super::table;
 use crate::num::wrap_angle;
-use crate::slam::ackermann::Ackermann;
 use crate::slam::association::Association;
 use crate::slam::log::{Event, Fix, Measurement, SlamLog};
-use crate::slam::vehicle::{Control, Pose};
+use crate::slam::simulation::ackermann::Ackermann;
+use crate::slam::simulation::vehicle::{Control, Pose};
 use crate::{Error, Result};
 
 /// One odometry reading (`inputs.dat`).

@@ -171,7 +171,7 @@ impl<M: GenomeModel, P: Proposal<M>> FilterBuilder<M, P> {
 
     /// Replaces every shared setting by `settings`' (particles, seed,
     /// resampling, box, optimiser): the same [`FilterSettings`] sets up
-    /// FastSLAM ([`crate::slam::fastslam::FastSlamBuilder::settings`]).
+    /// FastSLAM ([`crate::slam::estimators::fastslam::FastSlamBuilder::settings`]).
     pub fn settings(mut self, settings: FilterSettings) -> Self {
         self.stage = settings.optimizer.as_ref().map(|_| GenomeStage::new as _);
         self.settings = settings;

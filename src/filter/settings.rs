@@ -1,6 +1,6 @@
 //! The settings both particle filters share, the generic one
 //! ([`super::FilterBuilder`]) and FastSLAM
-//! ([`crate::slam::fastslam::FastSlamBuilder`], [`crate::slam::config::SlamConfig`]),
+//! ([`crate::slam::estimators::fastslam::FastSlamBuilder`], [`crate::slam::config::SlamConfig`]),
 //! with their one validation.
 
 use crate::error::{Error, Result};

@@ -127,7 +127,7 @@
 //! FastSLAM's report of every observation epoch. In FastSLAM 2.0 the
 //! optimiser goes in the same way as in the generic filter:
 //! `FastSlamBuilder::new(&log).optimizer(opt).build::<TreeStore>()?`
-//! ([`crate::slam::fastslam::FastSlamBuilder`]).
+//! ([`crate::slam::estimators::fastslam::FastSlamBuilder`]).
 //!
 //! A mutation strategy for the DE engine is smaller still: see
 //! [`super::algorithms::de::strategy`].

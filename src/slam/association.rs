@@ -12,12 +12,12 @@
 //!   tentative landmarks so spurious detections do not grow the map without
 //!   bound.
 
-use super::bound::Bound;
 use super::log::Measurement;
-use super::sensor::{innovation, observe, observe_jacobians};
-use super::store::{Landmark, LandmarkStore};
-use super::vehicle::Pose;
 use crate::error::{Error, Result};
+use crate::slam::maps::bound::Bound;
+use crate::slam::maps::store::{Landmark, LandmarkStore};
+use crate::slam::simulation::sensor::{innovation, observe, observe_jacobians};
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
@@ -353,7 +353,7 @@ fn surely_beyond(
         .all(|(m, dir)| far_r(m) || delta.dot(dir) < d * (cos_reach - MARGIN))
 }
 
-/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
+/// A monotone test (see [`crate::slam::maps::bound`]) that a group of landmarks
 /// with bound `b` may hold one within Mahalanobis² `k / (1 + MARGIN)` of
 /// some measurement of range at most `z_max` seen from `xy`: `false` means
 /// that none can, by the range residual alone.
@@ -407,7 +407,7 @@ fn reach_test(
 /// evaluating every pair. Whole groups of landmarks are skipped the same way
 /// when their [`Bound`] puts all of them out of reach (`may_reach`, through
 /// [`LandmarkStore::for_each_within`]): with a
-/// [`TreeStore`](super::store::TreeStore) only the landmarks near the
+/// [`TreeStore`](crate::slam::maps::store::TreeStore) only the landmarks near the
 /// vehicle are looked at.
 #[allow(clippy::too_many_arguments)]
 pub fn associate_nearest<S: LandmarkStore>(
@@ -486,8 +486,8 @@ pub fn predicted_visible(pose: &Pose, lm: &Landmark, range: f64) -> bool {
     z[0] < limit && z[1].abs() < VISIBLE_BEARING
 }
 
-/// A monotone test (see [`crate::slam::bound`]) that a group of landmarks
-/// with bound `b` may hold one that [`Particle::prune`](super::fastslam::particle::Particle::prune)
+/// A monotone test (see [`crate::slam::maps::bound`]) that a group of landmarks
+/// with bound `b` may hold one that [`Particle::prune`](crate::slam::estimators::fastslam::particle::Particle::prune)
 /// changes at epoch `epoch`: a tentative one (created `prune_after` epochs
 /// ago or more, seen fewer than `min_observations` times), or, when
 /// `max_misses > 0`, one that may be [`predicted_visible`] from `pose`
@@ -601,7 +601,7 @@ mod tests {
     /// test does skip most of each map.
     #[test]
     fn group_test_keeps_every_landmark_in_reach() {
-        use crate::slam::store::TreeStore;
+        use crate::slam::maps::store::TreeStore;
         let mut rng = stream(13, &[0]);
         let (mut visited, mut total, mut in_reach) = (0usize, 0usize, 0usize);
         for _ in 0..60 {
@@ -677,7 +677,7 @@ mod tests {
     /// evaluating every pair without it.
     #[test]
     fn associate_nearest_equals_every_pair() {
-        use crate::slam::store::TreeStore;
+        use crate::slam::maps::store::TreeStore;
         let mut rng = stream(12, &[0]);
         for _ in 0..200 {
             let mut map = TreeStore::default();

@@ -1,16 +1,16 @@
 //! The settings of a SLAM run: which estimator ([`Algorithm`]) and how it is
 //! configured ([`SlamConfig`]). The FastSLAM engine
-//! ([`crate::slam::fastslam`]) and the runner ([`crate::slam::run`]) both
+//! ([`crate::slam::estimators::fastslam`]) and the runner ([`crate::slam::run`]) both
 //! read them; neither depends on the other for its configuration.
 
 use super::association::Association;
-use super::fastslam::proposal::PoseProposal;
 use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox};
-use super::store::StoreKind;
 use crate::error::{Error, Result};
 use crate::filter::FilterSettings;
 use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::resample::ResamplerKind;
+use crate::slam::estimators::fastslam::proposal::PoseProposal;
+use crate::slam::maps::store::StoreKind;
 use serde::{Deserialize, Serialize};
 
 /// The SLAM estimators [`crate::slam::run::run`] knows (serde: `fastslam1`, `fastslam2`,
@@ -26,12 +26,12 @@ pub enum Algorithm {
     /// EKF-SLAM.
     #[serde(rename = "ekf-slam")]
     EkfSlam,
-    /// The full-SLAM batch smoother ([`crate::slam::smoother`]): not a
+    /// The full-SLAM batch smoother ([`crate::slam::estimators::smoother`]): not a
     /// filter, it uses all the data for every pose (the hindsight floor).
     #[serde(rename = "smoother")]
     Smoother,
     /// The smoother re-solved on each prefix of the data
-    /// ([`crate::slam::smoother::causal`]): at every time the best estimate
+    /// ([`crate::slam::estimators::smoother::causal`]): at every time the best estimate
     /// from the data so far (the filtering floor).
     #[serde(rename = "causal-smoother")]
     CausalSmoother,
@@ -136,7 +136,7 @@ pub struct SlamConfig {
     /// (default, `box_sigmas` wide) or around the whole particle cloud.
     pub search_box: SearchBox,
     /// The causal smoother re-solves its prefix after every `causal_every`-th
-    /// scan (≥ 1; [`crate::slam::smoother::causal::CausalOptions::every`]).
+    /// scan (≥ 1; [`crate::slam::estimators::smoother::causal::CausalOptions::every`]).
     /// Ignored by the other algorithms.
     pub causal_every: usize,
 }
@@ -159,7 +159,7 @@ impl Default for SlamConfig {
             resample: ResampleRule::default(),
             estimate: ScoredEstimate::default(),
             search_box: SearchBox::default(),
-            causal_every: crate::slam::smoother::causal::CausalOptions::default().every,
+            causal_every: crate::slam::estimators::smoother::causal::CausalOptions::default().every,
         }
     }
 }

@@ -11,8 +11,8 @@
 //!
 //! ```
 //! use metapf::slam::largemap::Corridor;
-//! use metapf::slam::sim::{simulate, SimConfig};
-//! use metapf::slam::store::{LandmarkStore, TreeStore};
+//! use metapf::slam::simulation::sim::{simulate, SimConfig};
+//! use metapf::slam::maps::store::{LandmarkStore, TreeStore};
 //!
 //! let c = Corridor::new(1000)?;
 //! let map = c.map()?;
@@ -24,8 +24,8 @@
 //! # Ok::<(), metapf::Error>(())
 //! ```
 
-use super::map::Map;
-use super::store::{Landmark, LandmarkStore};
+use super::maps::map::Map;
+use super::maps::store::{Landmark, LandmarkStore};
 use crate::error::{Error, Result};
 use nalgebra::{Matrix2, Vector2};
 

@@ -1,9 +1,9 @@
 //! The time-ordered SLAM log that every filter consumes: controls,
-//! observations, ground truth. The simulator ([`super::sim::simulate`]) and
+//! observations, ground truth. The simulator ([`crate::slam::simulation::sim::simulate`]) and
 //! recorded data sets both produce one.
 
-use super::vehicle::{Control, Pose, VehicleModel};
 use crate::error::{Error, Result};
+use crate::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -103,7 +103,7 @@ impl SlamLog {
     ///
     /// ```
     /// use metapf::slam::log::{Event, Measurement, SlamLog};
-    /// use metapf::slam::vehicle::{Bicycle, Pose};
+    /// use metapf::slam::simulation::vehicle::{Bicycle, Pose};
     /// use nalgebra::Matrix2;
     /// use std::sync::Arc;
     /// let mut log = SlamLog {
@@ -245,7 +245,7 @@ fn check_cov(name: &str, m: &Matrix2<f64>, strict: bool) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::vehicle::Bicycle;
+    use crate::slam::simulation::vehicle::Bicycle;
 
     fn log() -> SlamLog {
         SlamLog {

@@ -3,9 +3,9 @@
 //! estimates and every metric.
 //!
 //! ```
-//! use metapf::slam::map::Map;
+//! use metapf::slam::maps::map::Map;
 //! use metapf::slam::run::{Algorithm, SlamConfig, run};
-//! use metapf::slam::sim::{simulate, SimConfig};
+//! use metapf::slam::simulation::sim::{simulate, SimConfig};
 //!
 //! let log = simulate(&Map::builtin(), &SimConfig::paper(), 3)?;
 //! let cfg: SlamConfig = toml::from_str("particles = 5\nseed = 1")?;
@@ -15,14 +15,14 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use super::fastslam::FastSlam;
 use super::log::SlamLog;
-use super::store::{FlatStore, LandmarkStore, TreeStore};
 use crate::error::{Error, Result};
 use crate::metrics::{match_nearest, nees, positioning_error, rmse};
 use crate::optim::OptimReport;
-use crate::slam::fastslam::gauss::pose_delta;
-use crate::slam::vehicle::Pose;
+use crate::slam::estimators::fastslam::FastSlam;
+use crate::slam::estimators::fastslam::gauss::pose_delta;
+use crate::slam::maps::store::{FlatStore, LandmarkStore, TreeStore};
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -32,7 +32,7 @@ pub use super::config::{Algorithm, SlamConfig};
 pub use super::readings::{
     FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
 };
-pub use super::store::StoreKind;
+pub use crate::slam::maps::store::StoreKind;
 
 /// Everything a run produced: estimates, errors and diagnostics.
 /// Serialisable (a line of `runs.jsonl`); NaN fields serialise as `null`
@@ -106,14 +106,14 @@ pub struct RunResult {
 /// Runs `alg` on `log` with `cfg`: validates both, filters every event,
 /// and computes the metrics against `log.truth` / `log.landmarks`.
 ///
-/// [`Algorithm::EkfSlam`] runs [`crate::slam::ekf::run_ekf`] with known
-/// association, [`crate::slam::ekf::run_ekf_associating`] (nearest
+/// [`Algorithm::EkfSlam`] runs [`crate::slam::estimators::ekf::run_ekf`] with known
+/// association, [`crate::slam::estimators::ekf::run_ekf_associating`] (nearest
 /// neighbour) with unknown association (no optimiser; `particles`, `seed`,
 /// `resampler`, `store` are ignored); its particle diagnostics are empty and its NEES uses the
 /// EKF's pose covariance. [`Algorithm::Smoother`] runs
-/// [`crate::slam::smoother::smooth`] with the same restrictions; it computes
+/// [`crate::slam::estimators::smoother::smooth`] with the same restrictions; it computes
 /// no pose covariance, so its NEES is NaN (undefined);
-/// [`Algorithm::CausalSmoother`] runs [`crate::slam::smoother::causal::causal`]
+/// [`Algorithm::CausalSmoother`] runs [`crate::slam::estimators::smoother::causal::causal`]
 /// every [`SlamConfig::causal_every`] scans, likewise, with the final map of
 /// the last prefix (the hindsight smoother's map, up to the scans after the
 /// last re-solve).
@@ -202,7 +202,7 @@ fn check_gaussian(alg: Algorithm, cfg: &SlamConfig) -> Result<()> {
 
 /// The hindsight smoother or the causal one (every `causal_every` scans).
 fn run_smoother(log: &SlamLog, cfg: &SlamConfig, alg: Algorithm) -> Result<RunResult> {
-    use crate::slam::smoother::causal::{CausalOptions, causal};
+    use crate::slam::estimators::smoother::causal::{CausalOptions, causal};
     check_gaussian(alg, cfg)?;
     let start = Instant::now();
     let (path, map) = if alg == Algorithm::CausalSmoother {
@@ -213,7 +213,7 @@ fn run_smoother(log: &SlamLog, cfg: &SlamConfig, alg: Algorithm) -> Result<RunRe
         let out = causal(log, &opts)?;
         (out.path, out.landmarks)
     } else {
-        let out = crate::slam::smoother::smooth(log, &Default::default())?;
+        let out = crate::slam::estimators::smoother::smooth(log, &Default::default())?;
         (out.path, out.landmarks)
     };
     let covs = vec![Matrix3::from_element(f64::NAN); log.truth.len()];
@@ -238,9 +238,13 @@ fn run_ekf_slam(log: &SlamLog, cfg: &SlamConfig) -> Result<RunResult> {
     }
     let start = Instant::now();
     let out = if known {
-        crate::slam::ekf::run_ekf(log)?
+        crate::slam::estimators::ekf::run_ekf(log)?
     } else {
-        crate::slam::ekf::run_ekf_associating(log, &Default::default(), &cfg.association)?
+        crate::slam::estimators::ekf::run_ekf_associating(
+            log,
+            &Default::default(),
+            &cfg.association,
+        )?
     };
     let d = Diagnostics {
         association: Some(out.association),

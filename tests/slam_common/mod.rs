@@ -3,9 +3,9 @@
 #![allow(dead_code)] // each test binary uses some of them
 
 use metapf::slam::log::{Event, SlamLog};
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::SlamConfig;
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 /// The first `events` events of run `seed` of `sim` on the built-in map,
 /// with the truth cut to match.

@@ -16,9 +16,9 @@ use metapf::nalgebra::Vector4;
 use metapf::optim::WeightOptimizer;
 use metapf::particles::ParticleSet;
 use metapf::rng::{purpose, stream};
-use metapf::slam::map::Map;
+use metapf::slam::maps::map::Map;
 use metapf::slam::run::{Algorithm, SlamConfig};
-use metapf::slam::sim::{SimConfig, simulate};
+use metapf::slam::simulation::sim::{SimConfig, simulate};
 use metapf::{Error, Result};
 use std::sync::{Arc, Mutex};
 

@@ -1,8 +1,10 @@
 use metapf::nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use metapf::slam::fastslam::feature::linearise;
-use metapf::slam::fastslam::gauss::{pose_delta, symmetrize3};
-use metapf::slam::fastslam::proposal::{ControlContext, ObservationContext, PoseProposal, Proposed};
-use metapf::slam::vehicle::Pose;
+use metapf::slam::estimators::fastslam::feature::linearise;
+use metapf::slam::estimators::fastslam::gauss::{pose_delta, symmetrize3};
+use metapf::slam::estimators::fastslam::proposal::{
+    ControlContext, ObservationContext, PoseProposal, Proposed,
+};
+use metapf::slam::simulation::vehicle::Pose;
 use metapf::typetag;
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +41,7 @@ impl PoseProposal for IteratedProposal {
         true
     }
     fn predict(&self, pose: &mut Pose, pv: &mut Matrix3<f64>, step: &ControlContext<'_>) {
-        metapf::slam::fastslam::fs2::predict(pose, pv, step.vehicle, step.control, step.q)
+        metapf::slam::estimators::fastslam::fs2::predict(pose, pv, step.vehicle, step.control, step.q)
     }
     fn observe(
         &self,

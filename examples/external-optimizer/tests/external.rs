@@ -77,12 +77,14 @@ fn all_three_run_in_fastslam2_through_paper_repro() {
 mod proposal {
     use external_optimizer::IteratedProposal;
     use metapf::nalgebra::{Matrix2, Matrix3, Vector2};
-    use metapf::slam::fastslam::fs2::ProposalGaussians;
-    use metapf::slam::fastslam::proposal::{ObservationContext, PoseProposal, Proposed, RefinedProposal};
+    use metapf::slam::estimators::fastslam::fs2::ProposalGaussians;
+    use metapf::slam::estimators::fastslam::proposal::{
+        ObservationContext, PoseProposal, Proposed, RefinedProposal,
+    };
     use metapf::slam::log::Measurement;
-    use metapf::slam::sensor::observe;
-    use metapf::slam::store::Landmark;
-    use metapf::slam::vehicle::Pose;
+    use metapf::slam::maps::store::Landmark;
+    use metapf::slam::simulation::sensor::observe;
+    use metapf::slam::simulation::vehicle::Pose;
 
     fn scan(truth: &Pose, lms: &[Landmark]) -> Vec<Measurement> {
         let z = |(k, lm): (usize, &Landmark)| {

@@ -30,12 +30,12 @@
 //!
 //! ```
 //! use metapf::slam::config::Algorithm;
-//! use metapf::slam::fastslam::FastSlam;
+//! use metapf::slam::estimators::fastslam::FastSlam;
 //! use metapf::slam::log::Event;
-//! use metapf::slam::map::Map;
+//! use metapf::slam::maps::map::Map;
 //! use metapf::slam::run::SlamConfig;
-//! use metapf::slam::sim::{simulate, SimConfig};
-//! use metapf::slam::store::TreeStore;
+//! use metapf::slam::simulation::sim::{simulate, SimConfig};
+//! use metapf::slam::maps::store::TreeStore;
 //!
 //! let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
 //! let cfg = SlamConfig { particles: 5, ..SlamConfig::default() };
@@ -79,13 +79,13 @@ use crate::slam::association::{
     Associated, Association, AssociationCounts, associate_known, associate_nearest,
 };
 use crate::slam::config::{Algorithm, SlamConfig};
+use crate::slam::estimators::spd::{CHECK_EVERY, check_spd};
 use crate::slam::log::{Event, Measurement, SlamLog};
+use crate::slam::maps::store::{Landmark, LandmarkStore};
 use crate::slam::readings::{
     FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
 };
-use crate::slam::spd::{CHECK_EVERY, check_spd};
-use crate::slam::store::{Landmark, LandmarkStore};
-use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
+use crate::slam::simulation::vehicle::{ControlStep, Pose, VehicleModel};
 use estimate::{BLOCK, Moments};
 use fs2::ProposalGaussians;
 use nalgebra::{Matrix2, Vector2};
@@ -287,7 +287,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     }
 
     /// Gives every particle the map `map` (e.g. one built earlier); with
-    /// [`crate::slam::store::TreeStore`] the particles share it until they
+    /// [`crate::slam::maps::store::TreeStore`] the particles share it until they
     /// write to it. `next_key` is set past the largest key. Under unknown
     /// association a prior landmark seen fewer than `min_observations` times
     /// counts as tentative and may be pruned.
@@ -346,11 +346,11 @@ impl<S: LandmarkStore> FastSlam<S> {
     ///
     /// ```
     /// use metapf::slam::config::Algorithm;
-    /// use metapf::slam::fastslam::FastSlam;
-    /// use metapf::slam::map::Map;
+    /// use metapf::slam::estimators::fastslam::FastSlam;
+    /// use metapf::slam::maps::map::Map;
     /// use metapf::slam::run::SlamConfig;
-    /// use metapf::slam::sim::{simulate, SimConfig};
-    /// use metapf::slam::store::TreeStore;
+    /// use metapf::slam::simulation::sim::{simulate, SimConfig};
+    /// use metapf::slam::maps::store::TreeStore;
     ///
     /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;
     /// let cfg = SlamConfig { particles: 40, ..SlamConfig::default() };
@@ -644,7 +644,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     }
 
     /// Checks that every landmark covariance of every particle is still
-    /// symmetric positive definite ([`crate::slam::spd`]); done every
+    /// symmetric positive definite ([`crate::slam::estimators::spd`]); done every
     /// [`CHECK_EVERY`] observation epochs by the filter itself, and at the
     /// end of a run by [`crate::slam::run::run`]. The error names the event,
     /// particle and landmark.

@@ -6,8 +6,8 @@ use super::gauss::{PoseGaussian, symmetrize3};
 use crate::num::wrap_angle;
 use crate::rng::Rng;
 use crate::slam::log::Measurement;
-use crate::slam::store::Landmark;
-use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
+use crate::slam::maps::store::Landmark;
+use crate::slam::simulation::vehicle::{ControlStep, Pose, VehicleModel};
 use nalgebra::{Matrix2, Matrix3};
 
 /// FastSLAM 2.0 prediction (no sampling) with control `c` (from
@@ -147,8 +147,8 @@ pub fn sample_predicted(pose: &mut Pose, pv: &mut Matrix3<f64>, rng: &mut Rng) -
 mod tests {
     use super::*;
     use crate::rng::stream;
-    use crate::slam::fastslam::particle::Particle;
-    use crate::slam::store::LandmarkStore;
+    use crate::slam::estimators::fastslam::particle::Particle;
+    use crate::slam::maps::store::LandmarkStore;
 
     /// `refine` from a particle's predicted Gaussian and map.
     fn refine(
@@ -176,9 +176,9 @@ mod tests {
         p.matched_landmarks(matched, &mut lms);
         super::propose(&mut p.pose, &mut p.pv, z, matched, &lms, r, rng, out, lin)
     }
-    use crate::slam::fastslam::gauss::{log_normal2, pose_delta};
-    use crate::slam::sensor::{innovation, observe, observe_jacobians};
-    use crate::slam::store::{Landmark, TreeStore};
+    use crate::slam::estimators::fastslam::gauss::{log_normal2, pose_delta};
+    use crate::slam::maps::store::{Landmark, TreeStore};
+    use crate::slam::simulation::sensor::{innovation, observe, observe_jacobians};
     use nalgebra::Vector2;
 
     fn setup(p0: Matrix3<f64>) -> (Particle<TreeStore>, Vec<Measurement>, Matrix2<f64>) {

@@ -9,8 +9,8 @@ use nalgebra::{Matrix2, Matrix2x3, Vector2};
 /// `r = |lm - xy|`, `b = atan2(dy, dx) - φ` (wrapped to (-π, π]).
 ///
 /// ```
-/// use metapf::slam::sensor::observe;
-/// use metapf::slam::vehicle::Pose;
+/// use metapf::slam::simulation::sensor::observe;
+/// use metapf::slam::simulation::vehicle::Pose;
 /// use nalgebra::Vector2;
 /// let z = observe(&Pose::new(0.0, 0.0, 0.0), &Vector2::new(3.0, 4.0));
 /// assert!((z[0] - 5.0).abs() < 1e-15);

@@ -19,7 +19,7 @@
 //!   landmarks near the vehicle. [`FlatStore`] visits every landmark.
 //!
 //! ```
-//! use metapf::slam::store::{Landmark, LandmarkStore, TreeStore};
+//! use metapf::slam::maps::store::{Landmark, LandmarkStore, TreeStore};
 //! use nalgebra::{Matrix2, Vector2};
 //!
 //! let mut a = TreeStore::default();

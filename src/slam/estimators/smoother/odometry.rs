@@ -25,8 +25,8 @@
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
-use crate::slam::fastslam::gauss::pose_delta;
-use crate::slam::vehicle::{Control, Pose, VehicleModel};
+use crate::slam::estimators::fastslam::gauss::pose_delta;
+use crate::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 use nalgebra::{Matrix2, Matrix3, SymmetricEigen, Vector3};
 
 /// `Σ` is accepted as full rank when `λ_min ≥ MIN_EIGEN_RATIO · λ_max`.
@@ -179,7 +179,7 @@ impl Segment {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::vehicle::Bicycle;
+    use crate::slam::simulation::vehicle::Bicycle;
     use approx::assert_relative_eq;
 
     fn q() -> Matrix2<f64> {

@@ -19,7 +19,7 @@
 //! the smoother is scored at every truth fix like the filters.
 //!
 //! ```
-//! use metapf::slam::{map::Map, sim::{simulate, SimConfig}, smoother::smooth};
+//! use metapf::slam::{estimators::smoother::smooth, maps::map::Map, simulation::sim::{simulate, SimConfig}};
 //! let mut log = simulate(&Map::builtin(), &SimConfig::paper(), 3)?;
 //! log.events.truncate(400);
 //! log.truth.retain(|f| f.after_event < 400);
@@ -39,7 +39,7 @@ pub use solve::{Solution, SolverOptions, solve};
 
 use crate::error::Result;
 use crate::slam::log::SlamLog;
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::Vector2;
 
 /// What [`smooth`] returns.
@@ -73,9 +73,9 @@ pub fn smooth(log: &SlamLog, opts: &SolverOptions) -> Result<Smoothed> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::fastslam::gauss::pose_delta;
-    use crate::slam::map::Map;
-    use crate::slam::sim::{SimConfig, simulate};
+    use crate::slam::estimators::fastslam::gauss::pose_delta;
+    use crate::slam::maps::map::Map;
+    use crate::slam::simulation::sim::{SimConfig, simulate};
 
     fn short_log(seed: u64, events: usize, noise: bool) -> SlamLog {
         let cfg = SimConfig {

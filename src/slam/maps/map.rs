@@ -56,7 +56,7 @@ impl Map {
     /// or a coordinate is not finite.
     ///
     /// ```
-    /// use metapf::slam::map::Map;
+    /// use metapf::slam::maps::map::Map;
     /// use nalgebra::Vector2;
     /// let m = Map::new(vec![Vector2::new(5.0, 3.0)], vec![Vector2::new(10.0, 0.0)])?;
     /// assert_eq!(m.landmarks.len(), 1);
@@ -92,7 +92,7 @@ impl Map {
     /// the origin. See the source for how the numbers were made.
     ///
     /// ```
-    /// let m = metapf::slam::map::Map::builtin();
+    /// let m = metapf::slam::maps::map::Map::builtin();
     /// assert_eq!((m.landmarks.len(), m.waypoints.len()), (35, 17));
     /// ```
     pub fn builtin() -> Map {

@@ -4,11 +4,11 @@
 
 use super::gauss::log_normal2;
 use crate::slam::log::Measurement;
-use crate::slam::sensor::{
+use crate::slam::maps::store::Landmark;
+use crate::slam::simulation::sensor::{
     innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians,
 };
-use crate::slam::store::Landmark;
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix2x3, Vector2};
 
 /// The observation model linearised at a pose and a landmark mean.

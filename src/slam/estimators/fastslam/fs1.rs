@@ -4,7 +4,7 @@
 //! ([`super::feature::log_likelihood_keep`]).
 
 use crate::rng::Rng;
-use crate::slam::vehicle::{Control, Pose, VehicleModel};
+use crate::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 use nalgebra::{Matrix2, Vector2};
 use rand::RngExt;
 use rand_distr::StandardNormal;

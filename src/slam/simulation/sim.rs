@@ -7,13 +7,13 @@
 //! particle count fed the log of run `seed` sees exactly the same data
 //! (common random numbers); filters draw from their own streams.
 
-use super::log::{Event, Fix, Measurement, SlamLog};
-use super::map::Map;
 use super::sensor::observe;
 use super::vehicle::{Bicycle, Control, Pose, VehicleModel};
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
 use crate::rng::{purpose, stream};
+use crate::slam::log::{Event, Fix, Measurement, SlamLog};
+use crate::slam::maps::map::Map;
 use nalgebra::{Matrix2, Vector2};
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -35,7 +35,7 @@ pub const SENSOR_NOISE: u64 = 2;
 /// configuration file only needs the fields it overrides:
 ///
 /// ```
-/// use metapf::slam::sim::SimConfig;
+/// use metapf::slam::simulation::sim::SimConfig;
 /// let cfg: SimConfig = toml::from_str("loops = 2\nspeed = 2.0").unwrap();
 /// assert_eq!((cfg.loops, cfg.speed, cfg.observe_every), (2, 2.0, 4));
 /// cfg.validate()?;
@@ -149,7 +149,7 @@ impl SimConfig {
     /// A preset by name (see [`SimConfig::PRESETS`]).
     ///
     /// ```
-    /// use metapf::slam::sim::SimConfig;
+    /// use metapf::slam::simulation::sim::SimConfig;
     /// assert_eq!(SimConfig::preset("paper")?, SimConfig::paper());
     /// let e = SimConfig::preset("papr").unwrap_err().to_string();
     /// assert!(e.contains("bailey-default"));
@@ -281,7 +281,7 @@ pub fn steer(pose: &Pose, target: &Vector2<f64>, g: f64, rate_dt: f64, max: f64)
 /// [`simulate_detailed`]).
 ///
 /// ```
-/// use metapf::slam::{map::Map, sim::{simulate, SimConfig}};
+/// use metapf::slam::{maps::map::Map, simulation::sim::{simulate, SimConfig}};
 /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 1)?;
 /// assert_eq!(log.truth.len(), log.control_steps());
 /// log.validate()?;

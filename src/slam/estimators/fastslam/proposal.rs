@@ -27,8 +27,8 @@ use super::fs2::{self, ProposalGaussians};
 use crate::error::Result;
 use crate::rng::{Rng, purpose, stream};
 use crate::slam::log::Measurement;
-use crate::slam::store::Landmark;
-use crate::slam::vehicle::{ControlStep, Pose, VehicleModel};
+use crate::slam::maps::store::Landmark;
+use crate::slam::simulation::vehicle::{ControlStep, Pose, VehicleModel};
 use nalgebra::{Matrix2, Matrix3};
 use serde::{Deserialize, Serialize};
 

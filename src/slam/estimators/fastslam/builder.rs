@@ -10,7 +10,7 @@ use crate::resample::ResamplerKind;
 use crate::slam::association::Association;
 use crate::slam::config::{Algorithm, SlamConfig};
 use crate::slam::log::SlamLog;
-use crate::slam::store::LandmarkStore;
+use crate::slam::maps::store::LandmarkStore;
 
 /// Builds a [`FastSlam`] for a log, validating every setting at
 /// [`FastSlamBuilder::build`]. Starts from FastSLAM 2.0 and
@@ -18,10 +18,10 @@ use crate::slam::store::LandmarkStore;
 ///
 /// ```
 /// use metapf::optim::presets;
-/// use metapf::slam::fastslam::{FastSlamBuilder, History, StepReport};
-/// use metapf::slam::map::Map;
-/// use metapf::slam::sim::{simulate, SimConfig};
-/// use metapf::slam::store::TreeStore;
+/// use metapf::slam::estimators::fastslam::{FastSlamBuilder, History, StepReport};
+/// use metapf::slam::maps::map::Map;
+/// use metapf::slam::simulation::sim::{simulate, SimConfig};
+/// use metapf::slam::maps::store::TreeStore;
 /// use std::sync::{Arc, Mutex};
 ///
 /// let log = simulate(&Map::builtin(), &SimConfig::paper(), 7)?;

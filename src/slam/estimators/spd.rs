@@ -39,7 +39,7 @@ fn entries(n: usize, p: impl Fn(usize, usize) -> f64) -> Result<(), String> {
 /// says what fails.
 ///
 /// ```
-/// use metapf::slam::spd::check_spd;
+/// use metapf::slam::estimators::spd::check_spd;
 /// use nalgebra::Matrix2;
 /// assert!(check_spd(&Matrix2::new(2.0, 1.0, 1.0, 2.0)).is_ok());
 /// assert!(check_spd(&Matrix2::new(1.0, 1.0, 1.0, 1.0)).is_err()); // singular

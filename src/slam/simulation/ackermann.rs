@@ -15,8 +15,8 @@
 //! ```
 //!
 //! ```
-//! use metapf::slam::ackermann::Ackermann;
-//! use metapf::slam::vehicle::{Control, Pose, VehicleModel};
+//! use metapf::slam::simulation::ackermann::Ackermann;
+//! use metapf::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 //! let car = Ackermann::victoria_park();
 //! // Straight ahead: the laser moves like the axle.
 //! let p = car.predict(&Pose::zeros(), &Control { v: 2.0, g: 0.0 }, 0.5);
@@ -173,7 +173,7 @@ impl VehicleModel for Ackermann {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::vehicle::assert_jacobians_match_central_differences;
+    use crate::slam::simulation::vehicle::assert_jacobians_match_central_differences;
     use approx::assert_relative_eq;
 
     #[test]

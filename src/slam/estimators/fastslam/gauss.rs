@@ -3,7 +3,7 @@
 
 use crate::num::wrap_angle;
 use crate::rng::Rng;
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use rand::RngExt;
 use rand_distr::StandardNormal;

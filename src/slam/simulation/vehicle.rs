@@ -71,7 +71,7 @@ pub struct ControlStep {
 /// `x += V dt cos(φ+G)`, `y += V dt sin(φ+G)`, `φ += V dt sin(G) / WB`.
 ///
 /// ```
-/// use metapf::slam::vehicle::{Bicycle, Control, Pose, VehicleModel};
+/// use metapf::slam::simulation::vehicle::{Bicycle, Control, Pose, VehicleModel};
 /// let car = Bicycle::new(4.0)?;
 /// let p = car.predict(&Pose::zeros(), &Control { v: 1.0, g: 0.0 }, 0.5);
 /// assert!((p.x - 0.5).abs() < 1e-15 && p.y == 0.0 && p.z == 0.0);
@@ -151,7 +151,7 @@ pub(crate) fn assert_jacobians_match_central_differences(
     dt: f64,
     cases: &[(f64, f64, f64, f64, f64)],
 ) {
-    use crate::slam::fastslam::gauss::pose_delta as diff;
+    use crate::slam::estimators::fastslam::gauss::pose_delta as diff;
     use approx::assert_relative_eq;
     let h = 1e-6;
     for &(x, y, phi, v, g) in cases {

@@ -5,10 +5,10 @@ use super::feature::{
     Linearised, feature_log_likelihood, init_landmark, update_landmark, update_linearised,
 };
 use crate::slam::association::{may_need_pruning, predicted_visible};
-use crate::slam::bound::Bound;
 use crate::slam::log::Measurement;
-use crate::slam::store::{Landmark, LandmarkStore};
-use crate::slam::vehicle::Pose;
+use crate::slam::maps::bound::Bound;
+use crate::slam::maps::store::{Landmark, LandmarkStore};
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3};
 
 /// One particle: a trajectory hypothesis (its current pose) and the map
@@ -175,7 +175,7 @@ impl<S: LandmarkStore> Particle<S> {
 mod tests {
     use super::*;
     use crate::rng::stream;
-    use crate::slam::store::{FlatStore, Landmark, TreeStore};
+    use crate::slam::maps::store::{FlatStore, Landmark, TreeStore};
     use nalgebra::Vector2;
     use rand::RngExt;
 

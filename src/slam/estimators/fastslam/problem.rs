@@ -27,10 +27,10 @@ use super::particle::Particle;
 use crate::num::wrap_angle;
 use crate::optim::GenomeProblem;
 use crate::slam::log::Measurement;
+use crate::slam::maps::store::LandmarkStore;
 use crate::slam::readings::{FitnessCovariance, SearchBox};
-use crate::slam::sensor::{innovation, observe};
-use crate::slam::store::LandmarkStore;
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::sensor::{innovation, observe};
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 /// Smallest σ (m, m, rad) of the search box, so it is never empty.
@@ -241,7 +241,7 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::store::FlatStore;
+    use crate::slam::maps::store::FlatStore;
     use std::f64::consts::PI;
 
     #[test]

@@ -5,8 +5,8 @@ use super::gauss::pose_delta;
 use super::particle::Particle;
 use crate::num::wrap_angle;
 use crate::particles::ParticleSet;
-use crate::slam::store::LandmarkStore;
-use crate::slam::vehicle::Pose;
+use crate::slam::maps::store::LandmarkStore;
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 /// The filter's pose estimate.
@@ -201,7 +201,7 @@ pub fn best_particle_map<S: LandmarkStore>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::store::TreeStore;
+    use crate::slam::maps::store::TreeStore;
 
     #[test]
     fn small_angle_sin_cos_is_exact_to_rounding() {

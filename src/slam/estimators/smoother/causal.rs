@@ -15,8 +15,8 @@
 //! the lag does not matter.
 //!
 //! ```
-//! use metapf::slam::{map::Map, sim::{simulate, SimConfig}};
-//! use metapf::slam::smoother::causal::{causal, CausalOptions};
+//! use metapf::slam::{maps::map::Map, simulation::sim::{simulate, SimConfig}};
+//! use metapf::slam::estimators::smoother::causal::{causal, CausalOptions};
 //! let mut log = simulate(&Map::builtin(), &SimConfig::paper(), 3)?;
 //! log.events.truncate(400);
 //! log.truth.retain(|f| f.after_event < 400);
@@ -30,7 +30,7 @@ use super::graph::{Estimate, Graph};
 use super::solve::{SolverOptions, solve};
 use crate::error::{Error, Result};
 use crate::slam::log::{Event, SlamLog};
-use crate::slam::vehicle::Pose;
+use crate::slam::simulation::vehicle::Pose;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -125,11 +125,11 @@ pub fn causal(log: &SlamLog, opts: &CausalOptions) -> Result<Causal> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slam::ekf::run_ekf;
-    use crate::slam::fastslam::gauss::pose_delta;
-    use crate::slam::map::Map;
-    use crate::slam::sim::{SimConfig, simulate};
-    use crate::slam::smoother::smooth;
+    use crate::slam::estimators::ekf::run_ekf;
+    use crate::slam::estimators::fastslam::gauss::pose_delta;
+    use crate::slam::estimators::smoother::smooth;
+    use crate::slam::maps::map::Map;
+    use crate::slam::simulation::sim::{SimConfig, simulate};
 
     fn log(cfg: &SimConfig, seed: u64, events: usize) -> SlamLog {
         let mut log = simulate(&Map::builtin(), cfg, seed).unwrap();

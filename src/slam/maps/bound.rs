@@ -18,7 +18,7 @@ use nalgebra::{Matrix2, Vector2};
 /// The summary of a (possibly empty) group of landmarks.
 ///
 /// ```
-/// use metapf::slam::bound::Bound;
+/// use metapf::slam::maps::bound::Bound;
 /// use nalgebra::{Matrix2, Vector2};
 /// let a = Bound::landmark(&Vector2::new(1.0, 2.0), &Matrix2::identity(), 3, 1);
 /// let b = Bound::landmark(&Vector2::new(-1.0, 5.0), &(Matrix2::identity() * 4.0), 7, 2);

@@ -15,14 +15,16 @@
 //!   unknown: nearest neighbour with a χ² gate and a new-landmark threshold
 //!   ([`Ekf::observe_nearest`], Bailey's `data_associate`).
 
-use super::association::{Association, AssociationCounts};
-use super::log::{Event, Fix, Measurement, SlamLog};
-use super::sensor::{innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians};
 use super::spd::{CHECK_EVERY, check_spd_dense};
-use super::vehicle::{Control, Pose, VehicleModel};
 use crate::error::{Error, Result};
 use crate::metrics::nees;
 use crate::num::wrap_angle;
+use crate::slam::association::{Association, AssociationCounts};
+use crate::slam::log::{Event, Fix, Measurement, SlamLog};
+use crate::slam::simulation::sensor::{
+    innovation, inverse_jacobians, inverse_observe, observe, observe_jacobians,
+};
+use crate::slam::simulation::vehicle::{Control, Pose, VehicleModel};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatRef, Par, Side};
@@ -51,8 +53,8 @@ pub struct EkfOptions {
 /// The EKF-SLAM filter state.
 ///
 /// ```
-/// use metapf::slam::ekf::Ekf;
-/// use metapf::slam::vehicle::{Bicycle, Control, Pose};
+/// use metapf::slam::estimators::ekf::Ekf;
+/// use metapf::slam::simulation::vehicle::{Bicycle, Control, Pose};
 /// use nalgebra::{Matrix2, Matrix3, Vector2};
 /// let r = Matrix2::from_diagonal(&Vector2::new(0.01, 1e-4));
 /// let mut ekf = Ekf::new(Pose::zeros(), Matrix3::zeros(), Matrix2::identity() * 1e-3, r)?;
@@ -159,7 +161,7 @@ impl Ekf {
     }
 
     /// Whether the full covariance `P` is still symmetric positive definite
-    /// ([`crate::slam::spd`]); the error says what fails. With a zero
+    /// ([`crate::slam::estimators::spd`]); the error says what fails. With a zero
     /// initial pose covariance `P` is only semi-definite for the first
     /// control steps (rank 2 after one).
     pub fn check_covariance(&self) -> std::result::Result<(), String> {
@@ -496,7 +498,7 @@ impl EkfOutput {
 /// Runs EKF-SLAM over a log with default [`EkfOptions`] (batch update).
 ///
 /// ```
-/// use metapf::slam::{ekf::run_ekf, map::Map, sim::{simulate, SimConfig}};
+/// use metapf::slam::{estimators::ekf::run_ekf, maps::map::Map, simulation::sim::{simulate, SimConfig}};
 /// let mut log = simulate(&Map::builtin(), &SimConfig::paper(), 1)?;
 /// log.events.truncate(500);
 /// log.truth.retain(|f| f.after_event < 500);

@@ -6,8 +6,8 @@
 use super::odometry::{Segment, compose};
 use crate::error::{Error, Result};
 use crate::slam::log::{Event, SlamLog};
-use crate::slam::sensor::{innovation, inverse_observe, observe, observe_jacobians};
-use crate::slam::vehicle::{Control, Pose};
+use crate::slam::simulation::sensor::{innovation, inverse_observe, observe, observe_jacobians};
+use crate::slam::simulation::vehicle::{Control, Pose};
 use nalgebra::{Matrix2, Matrix2x3, Vector2};
 
 /// A range–bearing factor: landmark `slot` measured as `z` from `node`.
