@@ -1,8 +1,8 @@
 //! Unknown data association in a large map (issue 13): the cost of one
 //! observation step of FastSLAM 2.0 (M = 100 particles, unknown association
 //! with the default gates, resampling at every step) in the corridor scenario
-//! of `slam::largemap` with N = 10^2 … 10^5 landmarks already mapped and
-//! about six in view. Only the observation events are timed (the controls
+//! of `examples/common/largemap.rs` with N = 10^2 … 10^5 landmarks already
+//! mapped and about six in view. Only the observation events are timed (the controls
 //! between them are run untimed), on the wall clock (`assoc_step/N`) and on
 //! process CPU time (`cpu/assoc_step/N`); one element = one observation step.
 //!

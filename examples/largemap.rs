@@ -18,12 +18,14 @@ use std::time::Instant;
 
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/largemap.rs"]
+mod largemap;
 
 use clap::{Parser, ValueEnum};
+use largemap::Corridor;
 use metapf::Result;
 use metapf::slam::config::Algorithm;
 use metapf::slam::estimators::fastslam::FastSlam;
-use metapf::slam::largemap::Corridor;
 use metapf::slam::maps::store::{FlatStore, LandmarkStore, TreeStore};
 use metapf::slam::run::SlamConfig;
 use metapf::slam::simulation::sim::{SimConfig, simulate};

@@ -2,6 +2,8 @@
 //! equivalence, landmark initialisation, thread-count independence, the
 //! optimiser hook, errors, and numerical health.
 
+#[path = "../examples/common/largemap.rs"]
+mod largemap;
 mod slam_common;
 
 use approx::assert_abs_diff_eq;
@@ -229,8 +231,8 @@ fn tree_and_flat_stores_give_identical_results() {
 /// in a corridor with 2000 landmarks already mapped.
 #[test]
 fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
+    use crate::largemap::Corridor;
     use metapf::slam::association::Association;
-    use metapf::slam::largemap::Corridor;
     use metapf::slam::simulation::sim::simulate;
     let unknown = |store| SlamConfig {
         store,
@@ -281,6 +283,23 @@ fn unknown_association_through_bounds_equals_looking_at_every_landmark() {
     assert!(matched > 10, "{matched} epochs with a re-observation");
     assert_eq!(snapshot(&tree), snapshot(&flat));
     assert_eq!(tree.map_estimate(), flat.map_estimate());
+}
+
+/// The corridor fixture (`examples/common/largemap.rs`): its map, the
+/// prior map holding every landmark, a drive with more than ten observation
+/// epochs, and its errors for an odd or too small landmark count.
+#[test]
+fn corridor_fixture_builds_its_map_prior_and_log() {
+    use crate::largemap::Corridor;
+    use metapf::slam::simulation::sim::simulate;
+    let c = Corridor::new(1000).unwrap();
+    let map = c.map().unwrap();
+    assert_eq!(map.landmarks.len(), 1000);
+    let log = simulate(&map, &SimConfig::paper(), 1).unwrap();
+    let prior: TreeStore = c.prior_map(&map, 0.01);
+    assert_eq!(prior.len(), 1000);
+    assert!(log.observation_epochs() > 10);
+    assert!(Corridor::new(0).is_err() && Corridor::new(999).is_err());
 }
 
 /// The association counts add up: every particle is offered every

@@ -1,8 +1,12 @@
 //! The corridor scenario shared by the store and association benches: the
-//! paper preset driven through `slam::largemap::Corridor` with `n`
-//! landmarks, cut after its `steps`-th observation epoch.
+//! paper preset driven through [`Corridor`] (the fixture in
+//! `examples/common/largemap.rs`) with `n` landmarks, cut after its
+//! `steps`-th observation epoch.
 
-use metapf::slam::largemap::Corridor;
+#[path = "../../examples/common/largemap.rs"]
+mod largemap;
+
+pub use largemap::Corridor;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::maps::map::Map;
 use metapf::slam::simulation::sim::{SimConfig, simulate};

@@ -12,13 +12,11 @@
 //! | [`simulation`] | [`simulation::sim`], [`simulation::vehicle`], [`simulation::ackermann`], [`simulation::sensor`] | the simulator and the vehicle and sensor models (the estimators predict and measure with the same models) |
 //! | [`maps`] | [`maps::map`], [`maps::store`], [`maps::bound`] | the true map (landmarks, waypoints, map files) and the landmark maps the estimators carry (per-particle storage and its search bounds) |
 //! | association | [`association`] | which landmark each measurement comes from (known, or nearest neighbour) |
-//! | fixture | [`largemap`] | the large-map corridor scenario of the landmark-storage benchmarks |
 //! | [`estimators`] | [`estimators::fastslam`], [`estimators::ekf`], [`estimators::smoother`], [`estimators::spd`] | FastSLAM 1.0/2.0, EKF-SLAM, the batch and causal smoothers; covariance health checks |
 
 pub mod association;
 pub mod config;
 pub mod estimators;
-pub mod largemap;
 pub mod log;
 pub mod maps;
 pub mod readings;

@@ -9,25 +9,16 @@
 //! sees only the pairs ahead of it. [`Corridor::prior_map`] builds the map a
 //! filter would hold after the earlier pass.
 //!
-//! ```
-//! use metapf::slam::largemap::Corridor;
-//! use metapf::slam::simulation::sim::{simulate, SimConfig};
-//! use metapf::slam::maps::store::{LandmarkStore, TreeStore};
-//!
-//! let c = Corridor::new(1000)?;
-//! let map = c.map()?;
-//! assert_eq!(map.landmarks.len(), 1000);
-//! let log = simulate(&map, &SimConfig::paper(), 1)?;
-//! let prior: TreeStore = c.prior_map(&map, 0.01);
-//! assert_eq!(prior.len(), 1000);
-//! assert!(log.observation_epochs() > 10);
-//! # Ok::<(), metapf::Error>(())
-//! ```
+//! A fixture, not library API: the `largemap` example, the store and
+//! association benches and `tests/fastslam.rs` include this file by path
+//! (`#[path = ...] mod largemap;`).
 
-use super::maps::map::Map;
-use super::maps::store::{Landmark, LandmarkStore};
-use crate::error::{Error, Result};
-use nalgebra::{Matrix2, Vector2};
+#![allow(dead_code)] // each includer uses part of it
+
+use metapf::nalgebra::{Matrix2, Vector2};
+use metapf::slam::maps::map::Map;
+use metapf::slam::maps::store::{Landmark, LandmarkStore};
+use metapf::{Error, Result};
 
 /// The corridor scenario's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
