@@ -49,12 +49,12 @@
 //! | [`rng`], [`num`], [`error`] | seeded random streams, angle and float helpers, the error type |
 //! | [`memory`] | sizes checked against the machine's memory before they are allocated |
 //! | [`particles`], [`resample`] | the weighted particle set (log-sum-exp weights, ESS) and four resamplers |
-//! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), DE/MDE, PSO, GA, DE-MC, configs, the conformance kit |
+//! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), the built-in DE/MDE, PSO, GA, DE-MC ([`optim::algorithms`]), configs, the conformance kit |
 //! | [`model`] | state models ([`model::StateModel`]: three methods), proposals, a model library |
 //! | [`observe`] | what a filter step reports to its observers |
 //! | [`filter`] | the generic particle filter ([`filter::FilterBuilder`]) |
 //! | [`kalman`] | the exact Kalman filter (a reference for tests) |
-//! | [`slam`] | the SLAM models: simulator and maps, FastSLAM 1.0/2.0, EKF-SLAM, the smoother, association |
+//! | [`slam`] | SLAM, grouped by role: [`slam::run`] and its settings, [`slam::simulation`], [`slam::maps`] (the true map, landmark storage), [`slam::association`], [`slam::estimators`] (FastSLAM 1.0/2.0, EKF-SLAM, the smoothers) |
 //! | [`metrics`] | PE (eq. 22), RMSE, NEES, rigid alignment |
 //! | [`dataset`] | recorded data sets (Victoria Park) |
 //!

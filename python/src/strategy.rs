@@ -8,7 +8,9 @@
 //! the target itself, so the search moves nothing more; the binding raises
 //! the kept error once the run returns.
 
-use metapf::optim::de::strategy::{GenerationContext, MutationContext, MutationStrategy};
+use metapf::optim::algorithms::de::strategy::{
+    GenerationContext, MutationContext, MutationStrategy,
+};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
