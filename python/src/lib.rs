@@ -182,6 +182,26 @@ fn run_slam(
     to_json(&Kept(raised).finish(res)?)
 }
 
+/// The optimiser stage of a filter: a Python ask/tell factory, else an
+/// optimiser spec (as for [`optimizer_json`]) with its Python strategies,
+/// else none; with the error slots of its Python strategies.
+fn stage_of(
+    stage: Option<Py<PyAny>>,
+    generations: usize,
+    label: &str,
+    optimizer: Option<&str>,
+    strategies: Vec<Py<PyAny>>,
+) -> PyResult<(Option<Box<dyn WeightOptimizer>>, Kept)> {
+    match (stage, optimizer) {
+        (Some(f), _) => Ok((Some(ask_tell(f, generations, label)?), Kept::default())),
+        (None, Some(o)) => {
+            let (o, k) = parse_optimizer(o, strategies)?;
+            Ok((Some(o), k))
+        }
+        (None, None) => Ok((None, Kept::default())),
+    }
+}
+
 fn ask_tell(
     factory: Py<PyAny>,
     generations: usize,
@@ -400,16 +420,7 @@ fn bootstrap_filter(
     strategies: Vec<Py<PyAny>>,
 ) -> PyResult<String> {
     let ys: Vec<f64> = serde_json::from_str(ys).map_err(|e| err(format!("ys: {e}")))?;
-    let mut kept = Kept::default();
-    let opt = match (stage, optimizer) {
-        (Some(f), _) => Some(ask_tell(f, stage_generations, stage_label)?),
-        (None, Some(o)) => {
-            let (o, k) = parse_optimizer(o, strategies)?;
-            kept = k;
-            Some(o)
-        }
-        (None, None) => None,
-    };
+    let (opt, kept) = stage_of(stage, stage_generations, stage_label, optimizer, strategies)?;
     match model {
         "ungm" | "linear-gaussian" => {
             let means = py.detach(|| {
@@ -505,16 +516,12 @@ impl Filter {
             .resampler(kind)
             .ess_threshold(ess_threshold)
             .proposal(Vectorised);
-        let mut kept = vec![raised];
-        match (stage, optimizer) {
-            (Some(f), _) => b = b.optimizer(ask_tell(f, stage_generations, stage_label)?),
-            (None, Some(o)) => {
-                let (o, k) = parse_optimizer(o, strategies)?;
-                kept.extend(k.0);
-                b = b.optimizer(o);
-            }
-            (None, None) => {}
+        let (opt, k) = stage_of(stage, stage_generations, stage_label, optimizer, strategies)?;
+        if let Some(o) = opt {
+            b = b.optimizer(o);
         }
+        let mut kept = vec![raised];
+        kept.extend(k.0);
         if let Some(w) = weight_update {
             let rule = serde_json::from_value(Value::String(w.into()))
                 .map_err(|e| err(format!("weight_update: {e}")))?;
