@@ -32,11 +32,12 @@ use criterion::measurement::Measurement;
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use metapf::optim::algorithms::de::DeConfig;
 use metapf::optim::{WeightOptimizer, presets};
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::maps::map::Map;
 use metapf::slam::maps::store::{FlatStore, LandmarkStore, TreeStore};
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::hint::black_box;
 

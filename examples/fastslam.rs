@@ -15,9 +15,10 @@ mod cli;
 
 use clap::Parser;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::log::SlamLog;
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;

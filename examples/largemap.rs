@@ -25,9 +25,9 @@ use clap::{Parser, ValueEnum};
 use largemap::Corridor;
 use metapf::Result;
 use metapf::slam::config::Algorithm;
+use metapf::slam::config::SlamConfig;
 use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::maps::store::{FlatStore, LandmarkStore, TreeStore};
-use metapf::slam::run::SlamConfig;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

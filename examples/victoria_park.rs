@@ -47,7 +47,8 @@ use metapf::metrics::align::{AlignedError, Rigid2, aligned_error};
 use metapf::optim::EarlyStop;
 use metapf::optim::WeightOptimizer;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::config::{Algorithm, SlamConfig};
+use metapf::slam::run::run;
 use metapf::slam::simulation::vehicle::Pose;
 use nalgebra::Vector2;
 

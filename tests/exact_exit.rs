@@ -14,7 +14,8 @@ use metapf::optim::{
     Termination, WeightOptimizer,
 };
 use metapf::rng::stream;
-use metapf::slam::run::{Algorithm, RunResult, SlamConfig, run};
+use metapf::slam::config::{Algorithm, SlamConfig};
+use metapf::slam::run::{RunResult, run};
 use metapf::slam::simulation::sim::SimConfig;
 use serde::{Deserialize, Serialize};
 use slam_common::{cfg, truncated};

@@ -8,11 +8,13 @@ mod slam_common;
 
 use approx::assert_abs_diff_eq;
 use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::estimators::fastslam::feature::{init_landmark, is_pd2, update_landmark};
 use metapf::slam::log::{Event, Measurement, SlamLog};
+use metapf::slam::maps::store::StoreKind;
 use metapf::slam::maps::store::{FlatStore, Landmark, LandmarkStore, TreeStore};
-use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
+use metapf::slam::run::{RunResult, run};
 use metapf::slam::simulation::sim::SimConfig;
 use metapf::slam::simulation::vehicle::{Bicycle, Pose};
 use metapf::{Error, Result};
@@ -418,7 +420,7 @@ fn results_do_not_depend_on_the_thread_count() {
             800,
             Algorithm::FastSlam2,
             SlamConfig {
-                association: metapf::slam::run::Association::unknown(),
+                association: metapf::slam::association::Association::unknown(),
                 ..cfg(40, 3)
             },
         ),
@@ -463,7 +465,7 @@ fn a_segment_is_the_same_filter_as_its_events_one_by_one() {
         (
             Algorithm::FastSlam2,
             SlamConfig {
-                association: metapf::slam::run::Association::unknown(),
+                association: metapf::slam::association::Association::unknown(),
                 ..cfg(50, 2)
             },
         ),
@@ -703,7 +705,7 @@ fn configs_and_results_round_trip_through_serde() {
     );
     assert!(matches!(
         c.association,
-        metapf::slam::run::Association::Unknown {
+        metapf::slam::association::Association::Unknown {
             gate: 6.0,
             min_observations: 2,
             ..
@@ -715,7 +717,7 @@ fn configs_and_results_round_trip_through_serde() {
     );
     let k: SlamConfig = toml::from_str("association = \"known\"\nstore = \"tree\"").unwrap();
     assert!(
-        matches!(k.association, metapf::slam::run::Association::Known)
+        matches!(k.association, metapf::slam::association::Association::Known)
             && k.store == StoreKind::Tree
     );
     let d = SlamConfig::default();

@@ -5,9 +5,11 @@
 mod slam_common;
 
 use metapf::rng::{purpose, stream};
+use metapf::slam::association::Association;
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::log::{Event, Measurement, SlamLog};
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, Association, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use rand::RngExt;
 use slam_common::{cfg, truncated};

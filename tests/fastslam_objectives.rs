@@ -7,10 +7,10 @@ mod slam_common;
 
 use metapf::optim::{GenomeProblem, OptimReport, Population, StepContext, WeightOptimizer};
 use metapf::rng::stream;
+use metapf::slam::config::SlamConfig;
 use metapf::slam::estimators::fastslam::FastSlamBuilder;
 use metapf::slam::maps::store::TreeStore;
 use metapf::slam::readings::FitnessCovariance;
-use metapf::slam::run::SlamConfig;
 use metapf::slam::simulation::sim::SimConfig;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};

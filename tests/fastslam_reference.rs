@@ -9,8 +9,9 @@
 //! prints per-seed figures and the summary. Needs the shared data
 //! (`../shared/data`); returns early with a message when it is absent.
 
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::Path;
 

@@ -4,12 +4,13 @@
 
 mod slam_common;
 
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::estimators::fastslam::FastSlam;
 use metapf::slam::maps::store::{LandmarkStore, TreeStore};
-use metapf::slam::run::{
-    Algorithm, FitnessCovariance, OptimizerOrder, ResampleRule, RunResult, ScoredEstimate,
-    SearchBox, SlamConfig, run,
+use metapf::slam::readings::{
+    FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
 };
+use metapf::slam::run::{RunResult, run};
 use metapf::slam::simulation::sim::SimConfig;
 use slam_common::{cfg, truncated};
 

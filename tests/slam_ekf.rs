@@ -408,7 +408,8 @@ fn nearest_neighbour_associates_gates_and_creates() {
 #[test]
 fn run_takes_ekf_slam_with_unknown_association() {
     use metapf::slam::association::Association;
-    use metapf::slam::run::{Algorithm, SlamConfig, run};
+    use metapf::slam::config::{Algorithm, SlamConfig};
+    use metapf::slam::run::run;
     let log = truncate(
         simulate(&Map::builtin(), &SimConfig::paper(), 5).unwrap(),
         2000,

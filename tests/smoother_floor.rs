@@ -6,9 +6,10 @@
 //! Reads `../shared/data/example_webmap.mat` and returns early with a
 //! message when it is absent; prints the per-seed robot RMSE.
 
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::estimators::smoother::{SolverOptions, smooth};
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use std::path::PathBuf;
 

@@ -313,7 +313,8 @@ fn every_filter_beats_dead_reckoning_on_the_first_minute() {
     use metapf::dataset::dead_reckoning::dead_reckoning;
     use metapf::metrics::align::aligned_error;
     use metapf::optim::presets::{de_fastslam, mde_fastslam2};
-    use metapf::slam::run::{Algorithm, SlamConfig, run};
+    use metapf::slam::config::{Algorithm, SlamConfig};
+    use metapf::slam::run::run;
     use nalgebra::Vector2;
 
     let Some(dir) = data_dir() else { return };
@@ -399,7 +400,9 @@ fn every_filter_beats_dead_reckoning_on_the_first_minute() {
 /// and 2.0, 20 particles, every field of the result but the wall time.
 #[test]
 fn tree_bounds_change_nothing_on_the_first_two_minutes() {
-    use metapf::slam::run::{Algorithm, RunResult, SlamConfig, StoreKind, run};
+    use metapf::slam::config::{Algorithm, SlamConfig};
+    use metapf::slam::maps::store::StoreKind;
+    use metapf::slam::run::{RunResult, run};
     let Some(dir) = data_dir() else { return };
     let vp = VictoriaPark::load(&dir).unwrap();
     let log = vp

@@ -166,7 +166,7 @@ impl RecordedData {
 pub struct AlgorithmSpec {
     /// Display name; also the key of its rows and of its filter seed.
     pub name: String,
-    /// The filter, as `metapf::slam::run::Algorithm` spells it (`fastslam2`, …).
+    /// The filter, as `metapf::slam::config::Algorithm` spells it (`fastslam2`, …).
     pub filter: String,
     /// The optimiser; `None` for the plain filter.
     pub optimizer: Option<Box<dyn WeightOptimizer>>,

@@ -6,7 +6,7 @@
 //! Everything the tables, figures and report show is computed from these
 //! three files, so `paper-repro merge` can rebuild them from shard outputs.
 
-use metapf::slam::run::AssociationCounts;
+use metapf::slam::association::AssociationCounts;
 use metapf::{Error, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -109,7 +109,7 @@ pub struct RunRecord {
     pub strategy: Option<String>,
     /// When it was selected (generation or filter step), if any.
     pub selected_at: Option<usize>,
-    /// What the data association did (`metapf::slam::run::AssociationCounts`:
+    /// What the data association did (`metapf::slam::association::AssociationCounts`:
     /// measurements matched, new, rejected, landmarks pruned; per particle);
     /// absent for the smoother and in older records.
     #[serde(default, skip_serializing_if = "Option::is_none")]

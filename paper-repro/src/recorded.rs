@@ -181,7 +181,7 @@ fn association(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (&(a, p), cell) in cells {
-        let get = |f: fn(&metapf::slam::run::AssociationCounts) -> f64| {
+        let get = |f: fn(&metapf::slam::association::AssociationCounts) -> f64| {
             mean_of(cell, |r| r.association.as_ref().map(f))
         };
         let (m, matched) = (get(|c| c.measurements), get(|c| c.matched));

@@ -7,8 +7,9 @@
 mod common;
 
 use common::{file_options, tmp};
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 use paper_repro::jobs::data_seed;
 use paper_repro::record::{RunRecord, read_jsonl};

@@ -14,9 +14,10 @@ use metapf::optim::objective::{Ackley, Objective, Rastrigin, Rosenbrock, Sphere}
 use metapf::optim::{WeightOptimizer, config, minimize as rust_minimize, presets};
 
 use metapf::rng::{purpose, stream};
+use metapf::slam::config::{Algorithm, SlamConfig};
 use metapf::slam::log::SlamLog;
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::{Algorithm, SlamConfig, run};
+use metapf::slam::run::run;
 use metapf::slam::simulation::sim::{SimConfig, simulate as rust_simulate};
 mod asktell;
 mod model;
@@ -152,7 +153,7 @@ fn simulate(
 
 /// Runs `algorithm` (`fastslam1`, `fastslam2`, `ekf-slam`, `smoother`,
 /// `causal-smoother`) on `log` with the SLAM config `config` (JSON, the
-/// fields of `metapf::slam::run::SlamConfig`); with `stage`, a Python
+/// fields of `metapf::slam::config::SlamConfig`); with `stage`, a Python
 /// ask/tell optimiser factory run for `stage_generations` rounds is the
 /// optimiser stage. Returns the run's result as JSON.
 #[pyfunction]

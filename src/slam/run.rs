@@ -4,7 +4,8 @@
 //!
 //! ```
 //! use metapf::slam::maps::map::Map;
-//! use metapf::slam::run::{Algorithm, SlamConfig, run};
+//! use metapf::slam::config::{Algorithm, SlamConfig};
+//! use metapf::slam::run::run;
 //! use metapf::slam::simulation::sim::{simulate, SimConfig};
 //!
 //! let log = simulate(&Map::builtin(), &SimConfig::paper(), 3)?;
@@ -27,12 +28,9 @@ use nalgebra::{Matrix3, Vector2};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-pub use super::association::{Association, AssociationCounts};
-pub use super::config::{Algorithm, SlamConfig};
-pub use super::readings::{
-    FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox,
-};
-pub use crate::slam::maps::store::StoreKind;
+use crate::slam::association::{Association, AssociationCounts};
+use crate::slam::config::{Algorithm, SlamConfig};
+use crate::slam::maps::store::StoreKind;
 
 /// Everything a run produced: estimates, errors and diagnostics.
 /// Serialisable (a line of `runs.jsonl`); NaN fields serialise as `null`

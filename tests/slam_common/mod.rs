@@ -2,9 +2,9 @@
 //! default run configuration.
 #![allow(dead_code)] // each test binary uses some of them
 
+use metapf::slam::config::SlamConfig;
 use metapf::slam::log::{Event, SlamLog};
 use metapf::slam::maps::map::Map;
-use metapf::slam::run::SlamConfig;
 use metapf::slam::simulation::sim::{SimConfig, simulate};
 
 /// The first `events` events of run `seed` of `sim` on the built-in map,

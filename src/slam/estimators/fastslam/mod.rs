@@ -33,7 +33,7 @@
 //! use metapf::slam::estimators::fastslam::FastSlam;
 //! use metapf::slam::log::Event;
 //! use metapf::slam::maps::map::Map;
-//! use metapf::slam::run::SlamConfig;
+//! use metapf::slam::config::SlamConfig;
 //! use metapf::slam::simulation::sim::{simulate, SimConfig};
 //! use metapf::slam::maps::store::TreeStore;
 //!
@@ -348,7 +348,7 @@ impl<S: LandmarkStore> FastSlam<S> {
     /// use metapf::slam::config::Algorithm;
     /// use metapf::slam::estimators::fastslam::FastSlam;
     /// use metapf::slam::maps::map::Map;
-    /// use metapf::slam::run::SlamConfig;
+    /// use metapf::slam::config::SlamConfig;
     /// use metapf::slam::simulation::sim::{simulate, SimConfig};
     /// use metapf::slam::maps::store::TreeStore;
     ///
