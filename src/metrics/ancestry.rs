@@ -152,6 +152,16 @@ mod tests {
     }
 
     #[test]
+    fn the_common_ancestor_lag_is_the_first_lag_with_one_ancestor() {
+        let mut a = Ancestry::new(10);
+        a.record(3, Some(&[0, 0, 0])); // every particle from particle 0
+        a.record(3, None);
+        a.record(3, Some(&[2, 1, 0])); // a permutation: nothing merges
+        assert_eq!(a.distinct(), vec![3, 3, 1]);
+        assert_eq!(a.common_ancestor_lag(), Some(3));
+    }
+
+    #[test]
     fn without_resampling_nothing_merges_and_depth_is_capped() {
         let mut a = Ancestry::new(5);
         for _ in 0..9 {
