@@ -83,13 +83,15 @@ fn run_cheap(name: &str) -> Vec<RunRecord> {
 #[test]
 fn two_loop_reading_runs_on_longer_data() {
     let two = run_cheap("readings-two-loops");
-    let names: std::collections::BTreeSet<&str> =
-        two.iter().map(|r| r.algorithm.as_str()).collect();
-    assert_eq!(
-        names.into_iter().collect::<Vec<_>>(),
-        ["DE-FastSLAM", "FastSLAM 2.0", "MDE-FastSLAM 2.0"]
-    );
-    assert_eq!(two.len(), 3 * 2);
+    // every reading of the one-loop config, on the two-loop scenario
+    let names = |rs: &[RunRecord]| {
+        rs.iter()
+            .map(|r| r.algorithm.clone())
+            .collect::<std::collections::BTreeSet<String>>()
+    };
+    assert_eq!(names(&two), names(readings_records()));
+    assert!(names(&two).len() > 20);
+    assert_eq!(two.len(), readings_records().len());
     assert!(two.iter().all(|r| r.robot_rmse.is_finite()));
     // Same base seed, same row names: the one-loop config's FastSLAM 2.0 rows
     // filter a prefix of the same course; the second loop must change them.
