@@ -6,7 +6,8 @@
 //! multi-strategy DE, the filter stage (both population scopes) and plain
 //! function minimisation: there is no second copy of the DE loop. Its
 //! buffers ([`DeState`]) are allocated once per population; a generation
-//! allocates nothing.
+//! allocates nothing, unless a by-generation strategy takes part (its
+//! targets' indices and `F` are gathered into vectors for its one call).
 //!
 //! The exact exit is described on [`DeEngine`].
 
