@@ -50,6 +50,7 @@
 //! | [`memory`] | sizes checked against the machine's memory before they are allocated |
 //! | [`particles`], [`resample`] | the weighted particle set (log-sum-exp weights, ESS) and four resamplers |
 //! | [`optim`] | the optimiser stage: [`optim::GenomeProblem`], [`optim::WeightOptimizer`], the one engine ([`optim::engine`]), the built-in DE/MDE, PSO, GA, DE-MC ([`optim::algorithms`]), configs, the conformance kit |
+//! | [`moves`] | target-invariant block moves after resampling: a DE-MC Metropolis kernel on each particle's latest states ([`moves::BlockMove`]) |
 //! | [`model`] | state models ([`model::StateModel`]: three methods), proposals, a model library |
 //! | [`observe`] | what a filter step reports to its observers |
 //! | [`filter`] | the generic particle filter ([`filter::FilterBuilder`]) |
@@ -71,6 +72,7 @@ pub mod kalman;
 pub mod memory;
 pub mod metrics;
 pub mod model;
+pub mod moves;
 pub mod num;
 pub mod observe;
 pub mod optim;

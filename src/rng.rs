@@ -78,6 +78,8 @@ pub mod purpose {
     pub const OPTIMISE: u64 = 4;
     /// Simulated data (truth, control and sensor noise).
     pub const DATA: u64 = 5;
+    /// Block moves after resampling ([`crate::moves`]).
+    pub const MOVE: u64 = 6;
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ use super::association::Association;
 use super::readings::{FitnessCovariance, OptimizerOrder, ResampleRule, ScoredEstimate, SearchBox};
 use crate::error::{Error, Result};
 use crate::filter::FilterSettings;
+use crate::moves::BlockMove;
 use crate::optim::{WeightOptimizer, WeightUpdate};
 use crate::resample::ResamplerKind;
 use crate::slam::estimators::fastslam::proposal::PoseProposal;
@@ -135,6 +136,9 @@ pub struct SlamConfig {
     /// Reading: the optimiser's search box, around each particle's proposal
     /// (default, `box_sigmas` wide) or around the whole particle cloud.
     pub search_box: SearchBox,
+    /// FastSLAM 2.0's fixed-lag block move after resampling
+    /// ([`crate::slam::estimators::fastslam::lag`]): `None` is no move.
+    pub block_move: Option<BlockMove>,
     /// The causal smoother re-solves its prefix after every `causal_every`-th
     /// scan (≥ 1; [`crate::slam::estimators::smoother::causal::CausalOptions::every`]).
     /// Ignored by the other algorithms.
@@ -160,6 +164,7 @@ impl Default for SlamConfig {
             estimate: ScoredEstimate::default(),
             search_box: SearchBox::default(),
             causal_every: crate::slam::estimators::smoother::causal::CausalOptions::default().every,
+            block_move: None,
         }
     }
 }
@@ -182,6 +187,9 @@ impl SlamConfig {
         )?;
         if let Some(p) = &self.proposal {
             p.validate()?;
+        }
+        if let Some(m) = &self.block_move {
+            m.validate()?;
         }
         if self.causal_every == 0 {
             return Err(Error::config("causal_every", "must be at least 1 scan"));

@@ -55,6 +55,7 @@ pub mod feature;
 pub mod fs1;
 pub mod fs2;
 pub mod gauss;
+pub mod lag;
 pub mod particle;
 pub mod problem;
 pub mod proposal;
@@ -187,6 +188,8 @@ pub struct FastSlam<S: LandmarkStore> {
     /// ESS of the current weights.
     ess: f64,
     observers: Observers<Particle<S>>,
+    /// The fixed-lag block move, when configured.
+    lag: Option<lag::Lag<S>>,
 }
 
 impl<S: LandmarkStore> FastSlam<S> {
@@ -247,6 +250,29 @@ impl<S: LandmarkStore> FastSlam<S> {
         // Only unknown association searches the maps by their bounds.
         first.map.keep_bounds(searched(&cfg.association));
         let set = ParticleSet::new(vec![first; n])?;
+        let lag = match &cfg.block_move {
+            None => None,
+            Some(m) => {
+                if !matches!(cfg.association, Association::Known) {
+                    return Err(Error::config(
+                        "block_move",
+                        "needs known data association: under unknown association the association \
+                         depends on the pose, and the move's target would have to sum over it",
+                    ));
+                }
+                if !proposal.gaussian() {
+                    return Err(Error::config(
+                        "block_move",
+                        format!(
+                            "moves the poses a Gaussian proposal samples at each scan (fastslam2); \
+                             {} has none",
+                            proposal.name()
+                        ),
+                    ));
+                }
+                Some(lag::Lag::new(m.clone(), set.states())?)
+            }
+        };
         Ok(Self {
             algorithm,
             proposal,
@@ -283,6 +309,7 @@ impl<S: LandmarkStore> FastSlam<S> {
             spare: Vec::with_capacity(n),
             ess: n as f64,
             observers: Observers::default(),
+            lag,
         })
     }
 
@@ -299,6 +326,9 @@ impl<S: LandmarkStore> FastSlam<S> {
         for p in self.set.states_mut() {
             p.map = map.clone();
             p.next_key = next;
+        }
+        if let Some(lag) = &mut self.lag {
+            lag.reset(self.set.states());
         }
     }
 
@@ -413,6 +443,13 @@ impl<S: LandmarkStore> FastSlam<S> {
         }
         let vehicle = self.vehicle.clone();
         let proposal = self.proposal.clone();
+        if let Some(lag) = &mut self.lag {
+            for e in controls {
+                if let Event::Control { dt, u } = e {
+                    lag.control(vehicle.prepare(u, *dt));
+                }
+            }
+        }
         let ctx = Ctx {
             proposal: &*proposal,
             vehicle: &*vehicle,
@@ -565,6 +602,18 @@ impl<S: LandmarkStore> FastSlam<S> {
             self.set.select_reusing(&self.ancestors, &mut self.spare);
             self.norm_w.fill(1.0 / n as f64);
         }
+        // the block move: after resampling, keeping the weights
+        if let Some(lag) = &mut self.lag {
+            let ancestors = report.resampled.then_some(&self.ancestors[..]);
+            if lag.record(z, epoch, ancestors, self.set.states()) && reobserved {
+                let model = lag::Model {
+                    vehicle: &*self.vehicle,
+                    q: &self.q,
+                    r: &self.r,
+                };
+                lag.apply(self.set.states_mut(), &model, self.seed, epoch as u64)?;
+            }
+        }
         if reobserved && self.readings.estimate == ScoredEstimate::Plain {
             self.norm_w.fill(1.0 / n as f64);
         }
@@ -616,6 +665,11 @@ impl<S: LandmarkStore> FastSlam<S> {
             p.pose = nalgebra::Vector3::new(g[0], g[1], wrap_angle(g[2]));
         }
         Ok(report)
+    }
+
+    /// What the block move did so far (`None` without one).
+    pub fn move_stats(&self) -> Option<crate::moves::MoveStats> {
+        self.lag.as_ref().map(|l| l.stats())
     }
 
     /// What the data association did so far, as the mean per particle of
