@@ -9,7 +9,12 @@
 //! N = 100 to N = 1000. It is the yardstick an optimiser that moves
 //! particles is measured against.
 //!
-//! Run: `cargo run --release --example ungm [-- --runs 20 --steps 50 --seed 1 --optimizer pso]`
+//! With `--block-lag L` each particle's last `L` states are moved after
+//! resampling by the target-invariant block move of `metapf::moves`
+//! (DE-MC on the other particles' blocks plus a jitter of `--block-jitter`),
+//! the weights kept.
+//!
+//! Run: `cargo run --release --example ungm [-- --runs 20 --steps 50 --seed 1 --optimizer pso --block-lag 5]`
 
 #[path = "common/cli.rs"]
 mod cli;
@@ -17,6 +22,7 @@ mod cli;
 use clap::Parser;
 use metapf::filter::FilterBuilder;
 use metapf::model::library::Ungm;
+use metapf::moves::BlockMove;
 use metapf::rng::{purpose, stream};
 use std::process::ExitCode;
 
@@ -38,6 +44,12 @@ struct Args {
     /// `.json` file with an optimiser config.
     #[arg(long, default_value = "none")]
     optimizer: String,
+    /// The block move's lag `L` (0: no block move).
+    #[arg(long, default_value_t = 0)]
+    block_lag: usize,
+    /// The block move's jitter σ per state.
+    #[arg(long, default_value_t = 1.0)]
+    block_jitter: f64,
 }
 
 /// All argument parsing lives here.
@@ -52,12 +64,16 @@ fn filter_rmse(
     n: usize,
     seed: u64,
     optimizer: &str,
+    block: Option<&BlockMove>,
     xs: &[f64],
     ys: &[f64],
 ) -> metapf::Result<f64> {
     let mut builder = FilterBuilder::new(model).particles(n).seed(seed);
     if let Some(opt) = cli::optimizer(optimizer)? {
         builder = builder.optimizer(opt);
+    }
+    if let Some(m) = block {
+        builder = builder.block_move(m.clone());
     }
     let mut pf = builder.build()?;
     let (_, means) = pf.run(ys, |x| *x)?;
@@ -76,6 +92,14 @@ fn main() -> ExitCode {
 
 fn app(args: Args) -> metapf::Result<()> {
     cli::optimizer(&args.optimizer)?; // a bad name or file fails before any run
+    let block = (args.block_lag > 0).then(|| BlockMove {
+        lag: args.block_lag,
+        jitter: vec![args.block_jitter],
+        ..BlockMove::default()
+    });
+    if let Some(m) = &block {
+        m.validate()?;
+    }
     let model = Ungm::default();
     let sizes = [100usize, 1_000];
     // sizes bounded before anything is allocated: one RMSE per run and
@@ -102,14 +126,15 @@ fn app(args: Args) -> metapf::Result<()> {
                 n,
                 args.seed + 1000 + r,
                 &args.optimizer,
+                block.as_ref(),
                 &xs,
                 &ys,
             )?);
         }
     }
     println!(
-        "UNGM, {} runs x {} steps, bootstrap filter, optimizer {}",
-        args.runs, args.steps, args.optimizer
+        "UNGM, {} runs x {} steps, bootstrap filter, optimizer {}, block move lag {}",
+        args.runs, args.steps, args.optimizer, args.block_lag
     );
     println!("{:>6} {:>10} {:>10} {:>10}", "N", "mean RMSE", "min", "max");
     let mut summary = Vec::new();

@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
-pub const BUILTIN: [(&str, &str); 12] = [
+pub const BUILTIN: [(&str, &str); 14] = [
     ("paper", include_str!("../configs/paper.toml")),
     (
         "paper-literal",
@@ -30,6 +30,11 @@ pub const BUILTIN: [(&str, &str); 12] = [
         include_str!("../configs/readings-two-loops.toml"),
     ),
     ("literal", include_str!("../configs/literal.toml")),
+    ("moves", include_str!("../configs/moves.toml")),
+    (
+        "moves-two-loops",
+        include_str!("../configs/moves-two-loops.toml"),
+    ),
     ("quick", include_str!("../configs/quick.toml")),
     ("floors", include_str!("../configs/floors.toml")),
     (
@@ -65,7 +70,7 @@ pub enum ConfigSource {
 }
 
 impl ConfigSource {
-    /// `paper`, `paper-literal`, `literal`, `ablation`, `readings`, `readings-two-loops`, `quick`, `floors`,
+    /// `paper`, `paper-literal`, `literal`, `ablation`, `readings`, `readings-two-loops`, `moves`, `moves-two-loops`, `quick`, `floors`,
     /// `floors-two-loops`, `victoria-park`, `victoria-park-literal` and `victoria-park-quick` name the built-in configs;
     /// anything
     /// else is a path.
@@ -182,6 +187,11 @@ pub struct AlgorithmSpec {
     pub paper_landmark_rmse: Option<Vec<f64>>,
     /// Free text for the report.
     pub description: Option<String>,
+    /// The algorithm this one is compared with, run for run, in the report
+    /// (index into the experiment's algorithms): its `k`-th particle count
+    /// pairs with this one's `k`-th (e.g. FastSLAM 2.0 with as many
+    /// particles as cost the CPU time of a move at 10 and 50).
+    pub baseline: Option<usize>,
 }
 
 impl AlgorithmSpec {
@@ -405,6 +415,7 @@ struct RawAlgorithm {
     paper_robot_rmse: Option<Vec<f64>>,
     paper_landmark_rmse: Option<Vec<f64>>,
     description: Option<String>,
+    baseline: Option<String>,
 }
 
 fn default_filter() -> String {
@@ -579,6 +590,7 @@ impl Experiment {
                 "at least one [[algorithms]] entry is needed",
             ));
         }
+        let mut baselines = Vec::new();
         for (i, a) in raw.algorithms.into_iter().enumerate() {
             let f = |k: &str| format!("algorithms[{i}].{k}");
             nonempty(&a.name, &f("name"))?;
@@ -661,7 +673,35 @@ impl Experiment {
                 paper_robot_rmse: a.paper_robot_rmse,
                 paper_landmark_rmse: a.paper_landmark_rmse,
                 description: a.description,
+                baseline: None,
             });
+            baselines.push(a.baseline);
+        }
+        for (i, b) in baselines.iter().enumerate() {
+            let Some(name) = b else { continue };
+            let field = format!("algorithms[{i}].baseline");
+            let j = algorithms
+                .iter()
+                .position(|a| &a.name == name)
+                .ok_or_else(|| {
+                    Error::config(
+                        &field,
+                        format!("no algorithm named `{name}` in [[algorithms]]"),
+                    )
+                })?;
+            if j == i {
+                return Err(Error::config(field, "an algorithm is not its own baseline"));
+            }
+            let (n, m) = (algorithms[i].particles.len(), algorithms[j].particles.len());
+            if n != m {
+                return Err(Error::config(
+                    field,
+                    format!(
+                        "`{name}` has {m} particle counts and this algorithm {n}: they pair by position"
+                    ),
+                ));
+            }
+            algorithms[i].baseline = Some(j);
         }
         let lookup = |list: &Option<Vec<String>>, field: &str| -> Result<Vec<usize>> {
             match list {

@@ -564,6 +564,7 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
             let within = r.common_ancestor_lag.iter().filter(|l| l.is_some()).count();
             within as f64 / r.common_ancestor_lag.len() as f64
         }),
+        block_move: r.block_move,
         generations_mean: if with_opt { mean(&gens) } else { None },
         generations_max: if with_opt {
             r.generations.iter().copied().max()

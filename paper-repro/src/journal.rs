@@ -200,6 +200,7 @@ mod tests {
             pose_spread_mean: None,
             distinct_ancestors: Vec::new(),
             common_ancestor_share: None,
+            block_move: None,
             generations_mean: None,
             generations_max: None,
             last_improvement_mean: None,

@@ -94,6 +94,10 @@ pub struct RunRecord {
         with = "crate::float::opt"
     )]
     pub common_ancestor_share: Option<f64>,
+    /// What the block move did over the run (proposals, acceptances,
+    /// particles moved, summed over the epochs); absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_move: Option<metapf::moves::MoveStats>,
     /// Mean optimiser generations per observation epoch.
     #[serde(with = "crate::float::opt")]
     pub generations_mean: Option<f64>,

@@ -245,6 +245,7 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
         }
         let _ = writeln!(s);
     }
+    s.push_str(&equal_cost_section(exp, cells));
     {
         let _ = writeln!(s, "## Figures\n");
         if exp.figures.is_some() {
@@ -281,6 +282,72 @@ fn results(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
         );
         let _ = writeln!(s);
     }
+}
+
+/// The rows that name a `baseline`, each paired run for run with it at the
+/// baseline's particle count of the same position (e.g. FastSLAM 2.0 with as
+/// many particles as cost the same CPU time); empty when none does.
+fn equal_cost_section(exp: &Experiment, cells: &Cells<'_>) -> String {
+    let mut s = String::new();
+    let pairs: Vec<(usize, usize)> = exp
+        .algorithms
+        .iter()
+        .enumerate()
+        .filter_map(|(a, spec)| spec.baseline.map(|b| (a, b)))
+        .collect();
+    if pairs.is_empty() {
+        return s;
+    }
+    let _ = writeln!(s, "### Paired differences against each row's baseline\n");
+    let _ = writeln!(
+        s,
+        "Each row against the algorithm its config names as `baseline`, at the baseline's particle \
+         count of the same position, over runs with the same data: robot and landmark RMSE \
+         differences (row − baseline) with 95 % CIs; filter time = mean wall time of the filter per \
+         run (CPU time when the run used one thread). “Better” counts the runs in which the row's \
+         robot RMSE is lower.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Algorithm | N | Filter time [s] | Baseline | N | Filter time [s] | Robot RMSE difference [m] | 95 % CI | Landmark RMSE difference [m] | 95 % CI | Better in |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let time = |c: &[&RunRecord]| c.iter().map(|r| r.wall_time_s).sum::<f64>() / c.len() as f64;
+    let ci = |d: &crate::stats::Summary| {
+        d.ci_bounds()
+            .map(|(l, h)| format!("[{l:+.4}, {h:+.4}]"))
+            .unwrap_or("—".into())
+    };
+    for (a, b) in pairs {
+        let (sa, sb) = (&exp.algorithms[a], &exp.algorithms[b]);
+        for (&p, &q) in sa.particles.iter().zip(&sb.particles) {
+            let (Some(ca), Some(cb)) = (cells.get(&(a, p)), cells.get(&(b, q))) else {
+                continue;
+            };
+            let (Some(r), Some(l)) = (
+                tables::paired_difference(ca, cb, Metric::RobotRmse),
+                tables::paired_difference(ca, cb, Metric::LandmarkRmse),
+            ) else {
+                continue;
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {p} | {:.4} | {} | {q} | {:.4} | {:+.4} | {} | {:+.4} | {} | {} of {} |",
+                tables::md_cell(&sa.name),
+                time(ca),
+                tables::md_cell(&sb.name),
+                time(cb),
+                r.mean,
+                ci(&r),
+                l.mean,
+                ci(&l),
+                better_count(ca, cb),
+                r.n
+            );
+        }
+    }
+    let _ = writeln!(s);
+    s
 }
 
 fn better_count(a: &[&RunRecord], b: &[&RunRecord]) -> usize {

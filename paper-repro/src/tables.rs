@@ -243,6 +243,8 @@ pub struct Diagnostics {
     pub last_improvement_mean: Option<f64>,
     /// Winning strategies with their counts, most frequent first.
     pub strategies: Vec<(String, usize)>,
+    /// Mean block-move acceptance rate.
+    pub move_acceptance: Option<f64>,
 }
 
 /// Aggregates the diagnostics of a cell.
@@ -278,6 +280,7 @@ pub fn diagnostics(cell: &[&RunRecord]) -> Diagnostics {
         generations_max: cell.iter().filter_map(|r| r.generations_max).max(),
         last_improvement_mean: avg(&|r| r.last_improvement_mean),
         strategies,
+        move_acceptance: avg(&|r| r.block_move.map(|m| m.acceptance_rate())),
     }
 }
 
@@ -308,6 +311,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "generations_max",
         "last_improvement_mean",
         "strategy_winners",
+        "block_move_acceptance",
     ];
     let titles = [
         "Algorithm",
@@ -332,6 +336,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
         "Generations (max)",
         "Last improving generation (mean)",
         "Strategy winners",
+        "Block-move acceptance",
     ];
     let mut rows = Vec::new();
     for (&(a, p), cell) in cells {
@@ -371,6 +376,7 @@ pub fn summary_table(exp: &Experiment, cells: &Cells<'_>, markdown: bool) -> Tab
             d.generations_max.map(|v| v.to_string()).unwrap_or_default(),
             fmt(d.last_improvement_mean),
             winners.join("; "),
+            fmt(d.move_acceptance),
         ]);
     }
     Table {

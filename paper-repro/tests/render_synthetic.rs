@@ -56,6 +56,7 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         pose_spread_mean: Some(0.1),
         distinct_ancestors: (1..=50).map(|l| (p as f64 / l as f64).max(1.0)).collect(),
         common_ancestor_share: Some(0.5),
+        block_move: None,
         generations_mean: None,
         generations_max: None,
         last_improvement_mean: None,

@@ -123,6 +123,19 @@ def test_fastslam2_from_python_is_deterministic_and_sane():
     assert mde["robot_rmse"] != a["robot_rmse"]
 
 
+def test_block_move_from_python_keeps_determinism_and_reports():
+    log = metapf.simulate(preset="paper", seed=3, speed=4.0)
+    move = {"lag": 3, "prior_jitter": 0.1}
+    a = metapf.run_slam(log, "fastslam2", particles=5, seed=1, block_move=move)
+    b = metapf.run_slam(log, "fastslam2", particles=5, seed=1, block_move=move)
+    plain = metapf.run_slam(log, "fastslam2", particles=5, seed=1)
+    assert a["robot_rmse"] == b["robot_rmse"] and a["robot_rmse"] != plain["robot_rmse"]
+    s = a["block_move"]
+    assert 0 < s["accepted"] <= s["proposed"] and plain["block_move"] is None
+    with pytest.raises(ValueError, match="block_move.lag"):
+        metapf.run_slam(log, "fastslam2", particles=5, seed=1, block_move={"lag": 0})
+
+
 def test_bad_input_raises_and_names_it():
     with pytest.raises(ValueError, match="np"):
         metapf.optimizer({"type": "de", "np": 0})

@@ -9,11 +9,23 @@ use crate::optim::{
 use crate::particles::ParticleSet;
 
 /// Type-erased access to a model's genome (fn pointers are `Copy`).
-struct Ops<M: StateModel> {
-    dim: fn(&M) -> usize,
-    get: fn(&M, &M::State, &mut [f64]),
-    set: fn(&M, &mut M::State, &[f64]),
-    angle: fn(&M, usize) -> bool,
+pub(super) struct Ops<M: StateModel> {
+    pub(super) dim: fn(&M) -> usize,
+    pub(super) get: fn(&M, &M::State, &mut [f64]),
+    pub(super) set: fn(&M, &mut M::State, &[f64]),
+    pub(super) angle: fn(&M, usize) -> bool,
+}
+
+impl<M: GenomeModel> Ops<M> {
+    /// The accessors of a [`GenomeModel`].
+    pub(super) fn of() -> Self {
+        Ops {
+            dim: <M as GenomeModel>::genome_dim,
+            get: <M as GenomeModel>::genome,
+            set: <M as GenomeModel>::set_genome,
+            angle: <M as GenomeModel>::is_angle,
+        }
+    }
 }
 
 impl<M: StateModel> Clone for Ops<M> {
@@ -41,15 +53,9 @@ impl<M: StateModel> GenomeStage<M> {
     where
         M: GenomeModel,
     {
-        let ops = Ops {
-            dim: <M as GenomeModel>::genome_dim,
-            get: <M as GenomeModel>::genome,
-            set: <M as GenomeModel>::set_genome,
-            angle: <M as GenomeModel>::is_angle,
-        };
         Self {
             optimizer,
-            ops,
+            ops: Ops::of(),
             box_sigmas: crate::optim::DEFAULT_BOX_SIGMAS,
             rule: WeightUpdate::Fitness,
         }

@@ -7,6 +7,7 @@
 //! observers as FastSLAM's, see [`crate::observe`]).
 
 mod genome;
+mod lag;
 mod propose;
 pub(crate) mod settings;
 
@@ -45,6 +46,8 @@ pub struct FilterBuilder<M: StateModel, P = Bootstrap> {
     /// How the optimiser of `settings` meets the model (set by
     /// [`FilterBuilder::optimizer`], where the model is a [`GenomeModel`]).
     stage: Option<MakeStage<M>>,
+    /// The block move after resampling ([`FilterBuilder::block_move`]).
+    moves: Option<lag::BlockStage<M>>,
 }
 
 /// How a builder turns its optimiser into the stage of model `M`.
@@ -59,6 +62,7 @@ impl<M: StateModel> FilterBuilder<M, Bootstrap> {
             proposal: Bootstrap,
             settings: FilterSettings::new(1000),
             stage: None,
+            moves: None,
         }
     }
 }
@@ -92,6 +96,7 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
             proposal,
             settings: self.settings,
             stage: self.stage,
+            moves: self.moves,
         }
     }
 
@@ -123,6 +128,15 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
             optimizer,
             weight_update,
         } = self.settings;
+        if let Some(m) = &self.moves {
+            m.cfg().validate()?;
+            if particles < 3 {
+                return Err(Error::config(
+                    "particles",
+                    format!("the block move needs at least 3 particles, got {particles}"),
+                ));
+            }
+        }
         let stage = match (optimizer, self.stage) {
             (Some(o), Some(make)) => {
                 let rule = WeightUpdate::for_stage(weight_update, o.as_ref())?;
@@ -147,6 +161,7 @@ impl<M: StateModel, P: Proposal<M>> FilterBuilder<M, P> {
             ess_threshold,
             resampler,
             stage,
+            moves: self.moves,
             particles: None,
             t: 0,
             log_likelihood: 0.0,
@@ -169,6 +184,38 @@ impl<M: GenomeModel, P: Proposal<M>> FilterBuilder<M, P> {
         self
     }
 
+    /// Adds the block move after resampling ([`crate::moves`]): each
+    /// particle re-proposes the genomes of its last `move_.lag` states,
+    /// accepted by Metropolis–Hastings on their smoothing target given the
+    /// state before them, the weights kept. The model must give
+    /// [`StateModel::transition_log_density`] and
+    /// [`StateModel::initial_log_density`]; it has no prior covariance, so
+    /// `prior_jitter` must be 0 (use `jitter`).
+    ///
+    /// ```
+    /// use metapf::filter::FilterBuilder;
+    /// use metapf::model::library::Ungm;
+    /// use metapf::moves::BlockMove;
+    ///
+    /// let m = BlockMove { lag: 3, jitter: vec![0.5], ..BlockMove::default() };
+    /// let mut pf = FilterBuilder::new(Ungm::default()).particles(200).seed(1).block_move(m).build()?;
+    /// pf.run(&[0.4, 2.1, 5.0, 1.3], |x| *x)?;
+    /// let s = pf.move_stats().unwrap();
+    /// assert!(s.accepted > 0 && s.accepted < s.proposed);
+    /// # Ok::<(), metapf::Error>(())
+    /// ```
+    pub fn block_move(mut self, move_: crate::moves::BlockMove) -> Self
+    where
+        M::Obs: Clone,
+    {
+        self.moves = Some(lag::BlockStage::new(
+            move_,
+            genome::Ops::of(),
+            <M::Obs as Clone>::clone,
+        ));
+        self
+    }
+
     /// Replaces every shared setting by `settings`' (particles, seed,
     /// resampling, box, optimiser): the same [`FilterSettings`] sets up
     /// FastSLAM ([`crate::slam::estimators::fastslam::FastSlamBuilder::settings`]).
@@ -188,6 +235,7 @@ pub struct ParticleFilter<M: StateModel, P = Bootstrap> {
     ess_threshold: f64,
     resampler: ResamplerKind,
     stage: Option<GenomeStage<M>>,
+    moves: Option<lag::BlockStage<M>>,
     particles: Option<ParticleSet<M::State>>,
     t: usize,
     log_likelihood: f64,
@@ -225,6 +273,11 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
     pub fn log_likelihood(&self) -> f64 {
         self.log_likelihood
     }
+    /// What the block move did so far (`None` without one).
+    pub fn move_stats(&self) -> Option<crate::moves::MoveStats> {
+        self.moves.as_ref().map(|m| m.stats())
+    }
+
     /// Adds an observer, called after every step.
     pub fn observe(&mut self, observer: Box<dyn Observer<M::State>>) {
         self.observers.list().push(observer);
@@ -346,6 +399,10 @@ impl<M: StateModel, P: Proposal<M>> ParticleFilter<M, P> {
         self.observers.notify(&diag, &set);
         if resampled {
             set.select_reusing(&self.ancestors, &mut self.resample_buf);
+        }
+        if let Some(m) = &mut self.moves {
+            let ancestors = resampled.then_some(&self.ancestors[..]);
+            m.after_step(model, t, y, &mut set, ancestors, self.seed)?;
         }
         // commit; the previous set's buffers become the spares
         if let Some(old) = self.particles.replace(set) {

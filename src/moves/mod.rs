@@ -104,7 +104,8 @@ pub trait BlockTarget: Sync {
 }
 
 /// The block move's settings. Defaults: lag 5, one sweep,
-/// `γ = 2.38/√(2·dim)`, no diagonal jitter, prior jitter `κ = 0.25`.
+/// `γ = 2.38/√(2·dim)`, no jitter (set `jitter`, or for FastSLAM
+/// `prior_jitter`).
 ///
 /// In a FastSLAM config: `block_move = { lag = 5, sweeps = 2, prior_jitter
 /// = 0.3 }`, or with a diagonal jitter `jitter = [0.01, 0.01, 0.001]`
@@ -139,7 +140,7 @@ impl Default for BlockMove {
             sweeps: 1,
             gamma: None,
             jitter: vec![0.0],
-            prior_jitter: 0.25,
+            prior_jitter: 0.0,
             independent: 0.0,
         }
     }

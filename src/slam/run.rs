@@ -103,6 +103,10 @@ pub struct RunResult {
     /// `None` for the smoother, which takes the association as given.
     #[serde(default)]
     pub association: Option<AssociationCounts>,
+    /// What FastSLAM 2.0's block move did over the run (`None` without
+    /// one).
+    #[serde(default)]
+    pub block_move: Option<crate::moves::MoveStats>,
     /// Number of resamplings.
     pub resamples: usize,
     /// The multi-strategy optimiser's strategy at the end, if any.
@@ -205,6 +209,7 @@ fn run_fastslam<S: LandmarkStore>(
     }
     f.check_covariances()?;
     d.association = Some(f.association_counts());
+    d.block_move = f.move_stats();
     let map = f.map_estimate();
     let known = matches!(cfg.association, Association::Known);
     Ok(finish(alg, log, path, &covs, &map, known, d, start))
@@ -335,6 +340,7 @@ fn finish(
         generations: d.generations,
         optimizer: d.optimizer,
         association: d.association,
+        block_move: d.block_move,
         resamples: d.resamples,
         strategy: d.strategy,
         selected_at: d.selected_at,
@@ -373,6 +379,7 @@ struct Diagnostics {
     strategy: Option<String>,
     selected_at: Option<usize>,
     association: Option<AssociationCounts>,
+    block_move: Option<crate::moves::MoveStats>,
 }
 
 /// Fills the landmark fields: known association by key = true id, unknown
