@@ -187,6 +187,8 @@ pub struct AlgorithmSpec {
     pub paper_landmark_rmse: Option<Vec<f64>>,
     /// Free text for the report.
     pub description: Option<String>,
+    /// The paper's per-axis bounds of its Figs. 3–4, if published.
+    pub paper_max_pe: Option<PaperMaxPe>,
     /// The algorithm this one is compared with, run for run, in the report
     /// (index into the experiment's algorithms): its `k`-th particle count
     /// pairs with this one's `k`-th (e.g. FastSLAM 2.0 with as many
@@ -416,6 +418,21 @@ struct RawAlgorithm {
     paper_landmark_rmse: Option<Vec<f64>>,
     description: Option<String>,
     baseline: Option<String>,
+    paper_max_pe: Option<PaperMaxPe>,
+}
+
+/// The largest positioning error per axis the paper reports for one run of
+/// an algorithm (its Figs. 3–4, text beside them: "less than … m in
+/// X-axis and … in Y-axis"), at one particle count.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperMaxPe {
+    /// The particle count of the figures.
+    pub particles: usize,
+    /// Robot `[x, y]` bounds (m).
+    pub robot: [f64; 2],
+    /// Landmark `[x, y]` bounds (m).
+    pub landmark: [f64; 2],
 }
 
 fn default_filter() -> String {
@@ -659,6 +676,20 @@ impl Experiment {
                     ));
                 }
             }
+            if let Some(m) = &a.paper_max_pe {
+                if !particles.contains(&m.particles) {
+                    return Err(Error::config(
+                        f("paper_max_pe.particles"),
+                        format!("{} is not among the particle counts {particles:?}", m.particles),
+                    ));
+                }
+                if m.robot.iter().chain(&m.landmark).any(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(Error::config(
+                        f("paper_max_pe"),
+                        "bounds must be positive and finite",
+                    ));
+                }
+            }
             let optimizer = match a.optimizer {
                 None => None,
                 Some(t) => Some(parse_optimizer(t, &f("optimizer"))?),
@@ -673,6 +704,7 @@ impl Experiment {
                 paper_robot_rmse: a.paper_robot_rmse,
                 paper_landmark_rmse: a.paper_landmark_rmse,
                 description: a.description,
+                paper_max_pe: a.paper_max_pe,
                 baseline: None,
             });
             baselines.push(a.baseline);
@@ -1116,6 +1148,30 @@ mod tests {
         let err = load(&given).unwrap_err();
         assert_eq!(field(&err), "algorithms[1].particles");
         assert!(err.to_string().contains("has no particles"), "{err}");
+    }
+
+    #[test]
+    fn baselines_and_per_axis_bounds_are_checked_by_name() {
+        let two = BASE.to_string() + "[[algorithms]]\nname = \"B\"\nparticles = [40, 90]\n";
+        let ok = two.replace(
+            "paper_robot_rmse = [1.0, 2.0]",
+            "paper_robot_rmse = [1.0, 2.0]\nbaseline = \"B\"\npaper_max_pe = { particles = 10, robot = [1.0, 0.5], landmark = [2.0, 1.0] }",
+        );
+        let e = load(&ok).unwrap();
+        assert_eq!(e.algorithms[0].baseline, Some(1));
+        assert_eq!(e.algorithms[0].paper_max_pe.as_ref().unwrap().robot, [1.0, 0.5]);
+        let bad = |from: &str, to: &str| {
+            assert!(ok.contains(from), "{from}");
+            field(&load(&ok.replace(from, to)).unwrap_err())
+        };
+        assert_eq!(bad("baseline = \"B\"", "baseline = \"C\""), "algorithms[0].baseline");
+        assert_eq!(bad("baseline = \"B\"", "baseline = \"A\""), "algorithms[0].baseline");
+        assert_eq!(bad("[40, 90]", "[40]"), "algorithms[0].baseline");
+        assert_eq!(
+            bad("particles = 10, robot", "particles = 7, robot"),
+            "algorithms[0].paper_max_pe.particles"
+        );
+        assert_eq!(bad("robot = [1.0, 0.5]", "robot = [1.0, -0.5]"), "algorithms[0].paper_max_pe");
     }
 
     #[test]

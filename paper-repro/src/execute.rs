@@ -564,6 +564,8 @@ fn record_of(algorithm: String, job: &Job, cfg: &SlamConfig, r: &RunResult) -> R
             let within = r.common_ancestor_lag.iter().filter(|l| l.is_some()).count();
             within as f64 / r.common_ancestor_lag.len() as f64
         }),
+        robot_max_pe: max_per_axis(&r.pe),
+        landmark_max_pe: max_per_axis(&r.landmark_pe),
         block_move: r.block_move,
         generations_mean: if with_opt { mean(&gens) } else { None },
         generations_max: if with_opt {
@@ -628,4 +630,14 @@ fn series_of(algorithm: String, job: &Job, log: &SlamLog, r: &RunResult) -> Seri
         landmarks,
         landmark_pe,
     }
+}
+
+/// `[max |ex|, max |ey|]` over the finite rows of `pe` (`None` when none is).
+fn max_per_axis(pe: &[[f64; 3]]) -> Option<[f64; 2]> {
+    pe.iter()
+        .filter(|e| e[0].is_finite() && e[1].is_finite())
+        .fold(None, |m: Option<[f64; 2]>, e| {
+            let [x, y] = m.unwrap_or([0.0, 0.0]);
+            Some([x.max(e[0].abs()), y.max(e[1].abs())])
+        })
 }

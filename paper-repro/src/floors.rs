@@ -9,6 +9,7 @@
 //! is.
 
 use crate::config::{AlgorithmSpec, Experiment};
+use crate::record::RunRecord;
 use crate::stats::Summary;
 use crate::tables::{self, Cells, Metric, root_mean_square};
 use std::fmt::Write;
@@ -265,6 +266,98 @@ pub fn verdict(exp: &Experiment, cells: &Cells<'_>) -> String {
                 tables::md_cell(&label(*a, *fp)),
                 sm.mean,
                 runs.len()
+            );
+        }
+    }
+    let _ = writeln!(s);
+    s.push_str(&per_axis(exp, cells, &floors, papers_scenario));
+    s
+}
+
+/// The paper's per-axis bounds (the text beside its Figs. 3–4: one run's
+/// largest positioning error in X and in Y) against the floors' runs and
+/// this experiment's run of the same row: how many runs stay within both
+/// bounds, and the median of their per-axis maxima.
+fn per_axis(
+    exp: &Experiment,
+    cells: &Cells<'_>,
+    floors: &[((usize, usize), Summary)],
+    papers_scenario: bool,
+) -> String {
+    let mut s = String::new();
+    let own = |e: &Experiment| -> Vec<(String, crate::config::PaperMaxPe)> {
+        e.algorithms
+            .iter()
+            .filter_map(|a| a.paper_max_pe.clone().map(|m| (a.name.clone(), m)))
+            .collect()
+    };
+    let mut rows = own(exp);
+    if rows.is_empty()
+        && papers_scenario
+        && let Some(paper) = builtin_paper()
+    {
+        rows = own(&paper);
+    }
+    if rows.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "### The paper's per-axis bounds (Figs. 3–4) against the floors\n\n{}The paper states, for \
+         the run its Figs. 3–4 plot, the largest robot and landmark positioning error in X and in Y \
+         (eq. 22's per-axis terms). For each estimator: the share of its runs whose largest error over \
+         the run stays below the paper's bound on both axes, and the median over runs of those \
+         largest errors (X / Y). An estimator that cannot beat the filtering floor's expected error \
+         can still have one lucky run: where the floors rarely stay within a bound, one run that did \
+         is rare for any filter.\n",
+        comparability(exp)
+    );
+    let _ = writeln!(
+        s,
+        "| Paper row | Robot bound X / Y [m] | Estimator | Runs within | Median max X / Y [m] | Landmark bound X / Y [m] | Runs within | Median max X / Y [m] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let median = |v: Vec<f64>| crate::stats::median(&v).map_or("—".into(), |m| format!("{m:.2}"));
+    let within = |cell: &[&RunRecord], b: [f64; 2], get: fn(&RunRecord) -> Option<[f64; 2]>| {
+        let maxima: Vec<[f64; 2]> = cell.iter().filter_map(|r| get(r)).collect();
+        let n = maxima.iter().filter(|m| m[0] < b[0] && m[1] < b[1]).count();
+        (
+            format!("{n} of {}", maxima.len()),
+            format!(
+                "{} / {}",
+                median(maxima.iter().map(|m| m[0]).collect()),
+                median(maxima.iter().map(|m| m[1]).collect())
+            ),
+        )
+    };
+    for (name, m) in rows {
+        let mut estimators: Vec<(String, &[&RunRecord])> = Vec::new();
+        if let Some(c) = exp
+            .algorithm_index(&name)
+            .and_then(|a| cells.get(&(a, m.particles)))
+        {
+            estimators.push((format!("{name} ({}), this experiment", m.particles), c));
+        }
+        for ((a, p), _) in floors {
+            let spec = &exp.algorithms[*a];
+            let label = match spec.particles_label(*p) {
+                l if l.is_empty() || spec.name.contains(&l) => spec.name.clone(),
+                l => format!("{} ({l})", spec.name),
+            };
+            estimators.push((label, &cells[&(*a, *p)]));
+        }
+        for (label, cell) in estimators {
+            let (rn, rm) = within(cell, m.robot, |r| r.robot_max_pe);
+            let (ln, lm) = within(cell, m.landmark, |r| r.landmark_max_pe);
+            let _ = writeln!(
+                s,
+                "| {} | {} / {} | {} | {rn} | {rm} | {} / {} | {ln} | {lm} |",
+                tables::md_cell(&format!("{name} ({})", m.particles)),
+                m.robot[0],
+                m.robot[1],
+                tables::md_cell(&label),
+                m.landmark[0],
+                m.landmark[1],
             );
         }
     }

@@ -201,6 +201,8 @@ mod tests {
             distinct_ancestors: Vec::new(),
             common_ancestor_share: None,
             block_move: None,
+            robot_max_pe: None,
+            landmark_max_pe: None,
             generations_mean: None,
             generations_max: None,
             last_improvement_mean: None,

@@ -94,6 +94,14 @@ pub struct RunRecord {
         with = "crate::float::opt"
     )]
     pub common_ancestor_share: Option<f64>,
+    /// The largest robot positioning error per axis over the run's truth
+    /// fixes, `[max |ex|, max |ey|]` (eq. 22's per-axis terms, as the
+    /// paper's Fig. 3 plots them); absent where the run has no fix.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_max_pe: Option<[f64; 2]>,
+    /// The same over the final map's landmarks (Fig. 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landmark_max_pe: Option<[f64; 2]>,
     /// What the block move did over the run (proposals, acceptances,
     /// particles moved, summed over the epochs); absent without one.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -57,6 +57,8 @@ fn record(alg: &str, p: usize, k: usize, rmse: f64) -> RunRecord {
         distinct_ancestors: (1..=50).map(|l| (p as f64 / l as f64).max(1.0)).collect(),
         common_ancestor_share: Some(0.5),
         block_move: None,
+        robot_max_pe: None,
+        landmark_max_pe: None,
         generations_mean: None,
         generations_max: None,
         last_improvement_mean: None,
@@ -331,4 +333,70 @@ fn a_readings_row_is_tested_against_the_papers_claim_for_its_algorithm() {
         assert_eq!(c[4], format!("{measured:+.4}"), "{row}");
         assert_eq!(c[7], "yes", "{row}: the claim lies far outside");
     }
+}
+
+const AXES: &str = r#"
+name = "axes"
+runs = 4
+particles = [10]
+sim = { preset = "paper" }
+[[algorithms]]
+name = "Row"
+paper_robot_rmse = [1.0]
+paper_max_pe = { particles = 10, robot = [1.5, 0.8], landmark = [3.0, 2.0] }
+baseline = "Cheap"
+[[algorithms]]
+name = "Cheap"
+particles = [40]
+[[algorithms]]
+name = "Smoother"
+filter = "smoother"
+"#;
+
+#[test]
+fn per_axis_bounds_and_baselines_are_counted_run_by_run() {
+    let exp = Experiment::from_toml(
+        ConfigSource::Builtin("axes".into()),
+        AXES,
+        &Overrides::default(),
+    )
+    .unwrap();
+    let jobs = job_list(&exp);
+    // Row's maxima: run k has robot [1.0 + 0.2k, 0.5 + 0.2k]: within [1.5, 0.8] for k = 0, 1
+    // (1.0/0.5, 1.2/0.7) but not 2, 3 (0.9, 1.1 in Y); the smoother's are all within.
+    // Row's robot RMSE is 2 + k, Cheap's 1.5 + k: the paired difference is +0.5 on every run.
+    let records: Vec<RunRecord> = jobs
+        .iter()
+        .map(|j| {
+            let name = exp.algorithms[j.algorithm].name.clone();
+            let k = j.run as f64;
+            let mut r = record(&name, j.particles, j.run, [2.0, 1.5, 1.0][j.algorithm] + k);
+            r.robot_max_pe = Some(match j.algorithm {
+                0 => [1.0 + 0.2 * k, 0.5 + 0.2 * k],
+                _ => [0.5, 0.3],
+            });
+            r.landmark_max_pe = Some([2.5, 1.0 + k]);
+            r
+        })
+        .collect();
+    let dir = render("axes", &exp, AXES, &records, &[]);
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    let line = |needle: &str| {
+        report
+            .lines()
+            .find(|l| l.contains(needle))
+            .unwrap_or_else(|| panic!("no line with {needle}:\n{report}"))
+            .to_string()
+    };
+    let own = line("| Row (10) | 1.5 / 0.8 | Row (10), this experiment |");
+    // robot: 2 of 4 within, medians of X 1.0,1.2,1.4,1.6 = 1.30 and Y 0.5..1.1 = 0.80;
+    // landmark Y 1, 2, 3, 4 against 2.0: 1 of 4 within, median 2.50
+    assert!(own.contains("| 2 of 4 | 1.30 / 0.80 |"), "{own}");
+    assert!(own.contains("| 1 of 4 | 2.50 / 2.50 |"), "{own}");
+    let floor = line("| Row (10) | 1.5 / 0.8 | Smoother |");
+    assert!(floor.contains("| 4 of 4 | 0.50 / 0.30 |"), "{floor}");
+    // filter time 0.5 s per run on both sides; every run 0.5 m worse
+    let pair = line("| Cheap | 40 | 0.5000 | +0.5000 |");
+    assert!(pair.starts_with("| Row | 10 | 0.5000 |"), "{pair}");
+    assert!(pair.contains("| 0 of 4 |"), "{pair}");
 }
