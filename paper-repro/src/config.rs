@@ -680,10 +680,17 @@ impl Experiment {
                 if !particles.contains(&m.particles) {
                     return Err(Error::config(
                         f("paper_max_pe.particles"),
-                        format!("{} is not among the particle counts {particles:?}", m.particles),
+                        format!(
+                            "{} is not among the particle counts {particles:?}",
+                            m.particles
+                        ),
                     ));
                 }
-                if m.robot.iter().chain(&m.landmark).any(|v| !(v.is_finite() && *v > 0.0)) {
+                if m.robot
+                    .iter()
+                    .chain(&m.landmark)
+                    .any(|v| !(v.is_finite() && *v > 0.0))
+                {
                     return Err(Error::config(
                         f("paper_max_pe"),
                         "bounds must be positive and finite",
@@ -1159,19 +1166,31 @@ mod tests {
         );
         let e = load(&ok).unwrap();
         assert_eq!(e.algorithms[0].baseline, Some(1));
-        assert_eq!(e.algorithms[0].paper_max_pe.as_ref().unwrap().robot, [1.0, 0.5]);
+        assert_eq!(
+            e.algorithms[0].paper_max_pe.as_ref().unwrap().robot,
+            [1.0, 0.5]
+        );
         let bad = |from: &str, to: &str| {
             assert!(ok.contains(from), "{from}");
             field(&load(&ok.replace(from, to)).unwrap_err())
         };
-        assert_eq!(bad("baseline = \"B\"", "baseline = \"C\""), "algorithms[0].baseline");
-        assert_eq!(bad("baseline = \"B\"", "baseline = \"A\""), "algorithms[0].baseline");
+        assert_eq!(
+            bad("baseline = \"B\"", "baseline = \"C\""),
+            "algorithms[0].baseline"
+        );
+        assert_eq!(
+            bad("baseline = \"B\"", "baseline = \"A\""),
+            "algorithms[0].baseline"
+        );
         assert_eq!(bad("[40, 90]", "[40]"), "algorithms[0].baseline");
         assert_eq!(
             bad("particles = 10, robot", "particles = 7, robot"),
             "algorithms[0].paper_max_pe.particles"
         );
-        assert_eq!(bad("robot = [1.0, 0.5]", "robot = [1.0, -0.5]"), "algorithms[0].paper_max_pe");
+        assert_eq!(
+            bad("robot = [1.0, 0.5]", "robot = [1.0, -0.5]"),
+            "algorithms[0].paper_max_pe"
+        );
     }
 
     #[test]

@@ -45,6 +45,7 @@
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
+use crate::optim::algorithms::demc::two_others;
 use crate::par::prelude::*;
 use crate::rng::{purpose, stream};
 use rand::RngExt;
@@ -383,21 +384,6 @@ impl BlockMove {
 #[inline]
 pub fn finite_or_neg_inf(v: f64) -> f64 {
     if v.is_nan() { f64::NEG_INFINITY } else { v }
-}
-
-/// Two distinct indices in `0..n`, both different from `i`, uniformly.
-fn two_others(rng: &mut crate::rng::Rng, i: usize, n: usize) -> (usize, usize) {
-    let mut r1 = rng.random_range(0..n - 1);
-    if r1 >= i {
-        r1 += 1;
-    }
-    let mut r2 = rng.random_range(0..n - 2);
-    for k in [i.min(r1), i.max(r1)] {
-        if r2 >= k {
-            r2 += 1;
-        }
-    }
-    (r1, r2)
 }
 
 #[cfg(test)]

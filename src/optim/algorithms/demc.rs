@@ -181,16 +181,7 @@ impl WeightOptimizer for DeMcConfig {
                 .map_init(
                     || vec![0.0; d],
                     |prop, (i, ((g, rng), st))| -> Result<usize> {
-                        let mut r1 = rng.random_range(0..n - 1);
-                        if r1 >= i {
-                            r1 += 1;
-                        }
-                        let mut r2 = rng.random_range(0..n - 2);
-                        for k in [i.min(r1), i.max(r1)] {
-                            if r2 >= k {
-                                r2 += 1;
-                            }
-                        }
+                        let (r1, r2) = two_others(rng, i, n);
                         for j in 0..d {
                             let step = gamma * diff(snap[r1 * d + j], snap[r2 * d + j], angles[j])
                                 + sd[j] * rng.sample::<f64, _>(StandardNormal);
@@ -232,6 +223,22 @@ impl WeightOptimizer for DeMcConfig {
         );
         Ok(report)
     }
+}
+
+/// Two distinct indices in `0..n`, both different from `i`, uniformly
+/// (two draws from `rng`); `n ≥ 3`.
+pub(crate) fn two_others(rng: &mut crate::rng::Rng, i: usize, n: usize) -> (usize, usize) {
+    let mut r1 = rng.random_range(0..n - 1);
+    if r1 >= i {
+        r1 += 1;
+    }
+    let mut r2 = rng.random_range(0..n - 2);
+    for k in [i.min(r1), i.max(r1)] {
+        if r2 >= k {
+            r2 += 1;
+        }
+    }
+    (r1, r2)
 }
 
 /// Standard deviation of dimension `j` over the rows of `g`.
