@@ -147,10 +147,11 @@ fn app(args: Args) -> metapf::Result<()> {
         summary.push(format!("rmse_n{n}={mean:.3}"));
     }
     println!(
-        "ungm: runs={} steps={} optimizer={} {}",
+        "ungm: runs={} steps={} optimizer={} block_lag={} {}",
         args.runs,
         args.steps,
         args.optimizer,
+        args.block_lag,
         summary.join(" ")
     );
     Ok(())
