@@ -25,14 +25,19 @@ pub mod prelude {
 /// Sequential stand-ins for the rayon methods metapf uses.
 #[cfg(not(feature = "parallel"))]
 pub mod prelude {
-    /// `par_chunks*` on slices, as `chunks*`.
+    /// `par_chunks*` and `par_iter` on slices, as `chunks*` and `iter`.
     pub trait ParallelSlice<T> {
+        /// [`slice::iter`].
+        fn par_iter(&self) -> std::slice::Iter<'_, T>;
         /// [`slice::chunks`].
         fn par_chunks(&self, n: usize) -> std::slice::Chunks<'_, T>;
         /// [`slice::chunks_exact`].
         fn par_chunks_exact(&self, n: usize) -> std::slice::ChunksExact<'_, T>;
     }
     impl<T> ParallelSlice<T> for [T] {
+        fn par_iter(&self) -> std::slice::Iter<'_, T> {
+            self.iter()
+        }
         fn par_chunks(&self, n: usize) -> std::slice::Chunks<'_, T> {
             self.chunks(n)
         }
