@@ -63,6 +63,12 @@ impl BlockTarget for Chain {
         }
         true
     }
+    fn has_prior_jitter(&self) -> bool {
+        true
+    }
+    fn has_independent_proposal(&self) -> bool {
+        true
+    }
     /// The prior as an independent proposal.
     fn propose_independent(&self, i: usize, rng: &mut Rng, out: &mut [f64]) -> Option<(f64, f64)> {
         self.prior_jitter(i, rng, out);

@@ -71,7 +71,9 @@ impl<M: StateModel> BlockStage<M> {
         let n = set.len();
         let mut trails: Vec<VecDeque<M::State>> = match ancestors {
             Some(a) if t > 0 => a.iter().map(|&k| self.trails[k].clone()).collect(),
-            _ if t > 0 => std::mem::take(&mut self.trails),
+            // a copy, so that an error leaves the stage as it was (the move
+            // itself clones every state of every block it evaluates)
+            _ if t > 0 => self.trails.clone(),
             _ => vec![VecDeque::new(); n],
         };
         let mut ys: VecDeque<M::Obs> = self.ys.iter().map(self.clone_obs).collect();

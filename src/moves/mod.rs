@@ -86,6 +86,16 @@ pub trait BlockTarget: Sync {
     fn prior_jitter(&self, _i: usize, _rng: &mut crate::rng::Rng, _out: &mut [f64]) -> bool {
         false
     }
+    /// Whether [`BlockTarget::prior_jitter`] draws (checked once per move,
+    /// before any draw); a target that implements it says `true`.
+    fn has_prior_jitter(&self) -> bool {
+        false
+    }
+    /// Whether [`BlockTarget::propose_independent`] proposes; a target that
+    /// implements it says `true`.
+    fn has_independent_proposal(&self) -> bool {
+        false
+    }
     /// An independent proposal of particle `i`'s block (given the states
     /// before it, not the block itself), when the target has one: writes a
     /// draw `b' ~ q_i` into `out` and returns `(log π_i(b'), log q_i(b'))`;
@@ -293,18 +303,14 @@ impl BlockMove {
             .collect();
         let mut snapshot = vec![0.0; n * d];
         let kappa = self.prior_jitter;
-        if kappa > 0.0 && !target.prior_jitter(0, &mut stream(seed, &[]), &mut snapshot[..d]) {
+        if kappa > 0.0 && !target.has_prior_jitter() {
             return Err(Error::config(
                 "block_move.prior_jitter",
                 "this filter's target has no prior covariance to draw from; set prior_jitter = 0 and give a jitter",
             ));
         }
         let share = self.independent;
-        if share > 0.0
-            && target
-                .propose_independent(0, &mut stream(seed, &[]), &mut snapshot[..d])
-                .is_none()
-        {
+        if share > 0.0 && !target.has_independent_proposal() {
             return Err(Error::config(
                 "block_move.independent",
                 "this filter's target has no independent block proposal; set independent = 0",

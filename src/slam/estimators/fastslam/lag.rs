@@ -269,6 +269,12 @@ impl<S: LandmarkStore> BlockTarget for LagTarget<'_, S> {
     }
     /// The block redrawn from FastSLAM 2.0's proposal, scan by scan from the
     /// anchor (Beevers & Huang 2007's block proposal).
+    fn has_prior_jitter(&self) -> bool {
+        true
+    }
+    fn has_independent_proposal(&self) -> bool {
+        true
+    }
     fn propose_independent(
         &self,
         i: usize,
