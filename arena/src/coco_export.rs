@@ -14,7 +14,7 @@
 use crate::config::Arena;
 use crate::execute::bbob_record;
 use crate::record::RunRecord;
-use crate::suite::{self, Problem};
+use crate::suite::{self, Problem, bbob};
 use metapf::{Error, Result};
 use std::path::Path;
 
@@ -73,50 +73,63 @@ pub fn export_in_cwd(
             ));
         }
         let info = entry.optimizer.name().replace('"', "'");
-        let mut observer = coco_rs::Observer::new(
-            coco_rs::observer::Name::Bbob,
-            &format!("result_folder: {name} algorithm_name: {name} algorithm_info: \"{info}\""),
-        )
-        .ok_or_else(|| Error::config("bbob", "COCO made no observer"))?;
-        for (k, job) in jobs.iter().enumerate() {
-            let Problem::Bbob {
-                function,
-                dimension,
-                instance,
-            } = job.problem
-            else {
-                continue;
-            };
-            if job.optimizer != Some(o) {
-                continue;
-            }
-            let again = bbob_record(
-                arena,
-                k,
-                o,
-                (function, dimension, instance),
-                Some(&mut observer),
-            )?;
-            let (recorded, line) = runs.iter().find(|r| r.0.job == k).ok_or_else(|| {
-                Error::config("bbob", format!("job {k} has no record to compare with"))
-            })?;
-            let again_line =
-                serde_json::to_string(&again).map_err(|e| Error::config("bbob", e.to_string()))?;
-            if again_line != *line {
-                return Err(Error::config(
-                    "bbob",
-                    format!(
-                        "job {k} ({} on f{function}, D = {dimension}, instance {instance}) ended \
-                         on {:e} after {} evaluations under COCO's logger, {:e} after {} when \
-                         recorded: the run is not reproducible",
-                        entry.label,
-                        again.best,
-                        again.evaluations,
-                        recorded.best,
-                        recorded.evaluations
-                    ),
-                ));
-            }
+        let observer = {
+            let _coco = bbob::coco_lock();
+            coco_rs::Observer::new(
+                coco_rs::observer::Name::Bbob,
+                &format!("result_folder: {name} algorithm_name: {name} algorithm_info: \"{info}\""),
+            )
+        };
+        let mut observer =
+            observer.ok_or_else(|| Error::config("bbob", "COCO made no observer"))?;
+        let logged = log_optimizer(arena, runs, &jobs, o, &entry.label, &mut observer);
+        {
+            let _coco = bbob::coco_lock();
+            drop(observer);
+        }
+        logged?;
+    }
+    Ok(())
+}
+
+/// Re-runs optimiser `o`'s BBOB jobs under COCO's `observer`, each checked
+/// against its record in `runs`.
+fn log_optimizer(
+    arena: &Arena,
+    runs: &[(RunRecord, String)],
+    jobs: &[suite::Job],
+    o: usize,
+    label: &str,
+    observer: &mut coco_rs::Observer,
+) -> Result<()> {
+    for (k, job) in jobs.iter().enumerate() {
+        let Problem::Bbob {
+            function,
+            dimension,
+            instance,
+        } = job.problem
+        else {
+            continue;
+        };
+        if job.optimizer != Some(o) {
+            continue;
+        }
+        let again = bbob_record(arena, k, o, (function, dimension, instance), Some(observer))?;
+        let (recorded, line) = runs.iter().find(|r| r.0.job == k).ok_or_else(|| {
+            Error::config("bbob", format!("job {k} has no record to compare with"))
+        })?;
+        let again_line =
+            serde_json::to_string(&again).map_err(|e| Error::config("bbob", e.to_string()))?;
+        if again_line != *line {
+            return Err(Error::config(
+                "bbob",
+                format!(
+                    "job {k} ({} on f{function}, D = {dimension}, instance {instance}) ended \
+                     on {:e} after {} evaluations under COCO's logger, {:e} after {} when \
+                     recorded: the run is not reproducible",
+                    label, again.best, again.evaluations, recorded.best, recorded.evaluations
+                ),
+            ));
         }
     }
     Ok(())

@@ -3,7 +3,7 @@
 //! COCO's, not re-implemented here.
 
 use metapf::{Error, Result};
-use std::sync::Once;
+use std::sync::{Mutex, MutexGuard, Once, PoisonError};
 
 /// The dimensions COCO defines the BBOB suite in.
 pub const DIMENSIONS: [usize; 6] = [2, 3, 5, 10, 20, 40];
@@ -14,6 +14,16 @@ pub const FUNCTIONS: usize = 24;
 pub const BOX: (f64, f64) = (-5.0, 5.0);
 
 static QUIET: Once = Once::new();
+static COCO: Mutex<()> = Mutex::new(());
+
+/// Holds COCO's C library for the caller alone. The library formats every
+/// problem and observer name in one static buffer (`coco_vstrdupf`), so two
+/// threads building problems at once can corrupt each other's names, and
+/// COCO then ends the process. Building, dropping and logging hold this
+/// lock; evaluating an unlogged problem does not need it.
+pub fn coco_lock() -> MutexGuard<'static, ()> {
+    COCO.lock().unwrap_or_else(PoisonError::into_inner)
+}
 
 /// Checks one problem's coordinates before COCO sees them (COCO ends the
 /// process on a bad suite option instead of returning an error).
@@ -60,6 +70,9 @@ pub fn with_logged_problem<T>(
     body: impl FnOnce(&mut dyn FnMut(&[f64]) -> f64, f64) -> T,
 ) -> Result<T> {
     check(function, dimension, instance)?;
+    let logged = observer.is_some();
+    // declared first, so on an early return it is released last
+    let guard = coco_lock();
     // COCO prints an info line per suite; warnings and errors still show
     QUIET.call_once(|| coco_rs::LogLevel::Warning.set());
     let mut suite = coco_rs::Suite::new(
@@ -80,14 +93,23 @@ pub fn with_logged_problem<T>(
         )
     })?;
     let f_opt = problem.best_value();
+    // a logger writes as the problem is evaluated: it keeps the lock
+    let guard = if logged {
+        Some(guard)
+    } else {
+        drop(guard);
+        None
+    };
     let mut y = [0.0];
     let mut f = |x: &[f64]| {
         problem.evaluate_function(x, &mut y);
         y[0]
     };
     let out = body(&mut f, f_opt);
+    let _guard = guard.unwrap_or_else(coco_lock);
     // the problem goes before the suite, and with it the logger's last lines
     drop(problem);
+    drop(suite);
     Ok(out)
 }
 
