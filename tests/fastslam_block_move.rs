@@ -83,13 +83,57 @@ fn the_move_keeps_the_weights_and_moves_poses_and_maps() {
 #[test]
 fn same_result_on_one_and_two_threads() {
     let log = truncated(&SimConfig::paper(), 4, 900);
+    let unknown = SlamConfig {
+        association: Association::unknown(),
+        ..with_move(40, move5())
+    };
+    for c in [with_move(40, move5()), unknown] {
+        same_on_one_and_two_threads(&log, &c);
+    }
+}
+
+/// Under unknown association the move replays each particle's own
+/// decisions; it still keeps the weights and moves poses.
+#[test]
+fn unknown_association_keeps_the_weights() {
+    let log = truncated(&SimConfig::paper(), 6, 1200);
+    let unknown = |m| SlamConfig {
+        association: Association::unknown(),
+        block_move: m,
+        ..cfg(30, 3)
+    };
+    let (mut plain, mut moved) = (
+        fs2(&log, &unknown(None)),
+        fs2(&log, &unknown(Some(move5()))),
+    );
+    let mut differ = false;
+    for (k, e) in log.events.iter().enumerate() {
+        plain.process(e).unwrap();
+        moved.process(e).unwrap();
+        assert_eq!(
+            plain.particles().log_weights(),
+            moved.particles().log_weights(),
+            "event {k}"
+        );
+        let poses = |f: &FastSlam<TreeStore>| -> Vec<_> {
+            f.particles().states().iter().map(|p| p.pose).collect()
+        };
+        if poses(&plain) != poses(&moved) {
+            differ = true;
+            break;
+        }
+    }
+    assert!(differ, "no block move was accepted in 1200 events");
+}
+
+fn same_on_one_and_two_threads(log: &SlamLog, c: &SlamConfig) {
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
             .install(|| {
-                let mut f = fs2(&log, &with_move(40, move5()));
+                let mut f = fs2(log, c);
                 for e in &log.events {
                     f.process(e).unwrap();
                 }
@@ -112,15 +156,6 @@ fn refusals_name_the_field() {
     };
     let e = err(Algorithm::FastSlam1, &with_move(10, move5()));
     assert!(e.contains("block_move") && e.contains("Gaussian"), "{e}");
-    let unknown = SlamConfig {
-        association: Association::unknown(),
-        ..with_move(10, move5())
-    };
-    let e = err(Algorithm::FastSlam2, &unknown);
-    assert!(
-        e.contains("block_move") && e.contains("known data association"),
-        "{e}"
-    );
     let e = err(
         Algorithm::FastSlam2,
         &with_move(

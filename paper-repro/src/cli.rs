@@ -43,7 +43,7 @@ enum Command {
 
 #[derive(Args)]
 struct RunArgs {
-    /// Experiment config: a TOML file, or a built-in config by name (paper, paper-literal, literal, ablation, readings, readings-two-loops, moves, moves-two-loops, quick, floors, floors-two-loops, victoria-park, victoria-park-literal, victoria-park-quick).
+    /// Experiment config: a TOML file, or a built-in config by name (paper, paper-literal, literal, ablation, readings, readings-two-loops, moves, moves-two-loops, quick, floors, floors-two-loops, victoria-park, victoria-park-literal, victoria-park-moves, victoria-park-quick).
     #[arg(long, default_value = "paper")]
     config: String,
     /// Output directory.

@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// The configs compiled into the binary, by name (`--config paper` etc.).
-pub const BUILTIN: [(&str, &str); 14] = [
+pub const BUILTIN: [(&str, &str); 15] = [
     ("paper", include_str!("../configs/paper.toml")),
     (
         "paper-literal",
@@ -50,6 +50,10 @@ pub const BUILTIN: [(&str, &str); 14] = [
         include_str!("../configs/victoria-park-literal.toml"),
     ),
     (
+        "victoria-park-moves",
+        include_str!("../configs/victoria-park-moves.toml"),
+    ),
+    (
         "victoria-park-quick",
         include_str!("../configs/victoria-park-quick.toml"),
     ),
@@ -71,7 +75,7 @@ pub enum ConfigSource {
 
 impl ConfigSource {
     /// `paper`, `paper-literal`, `literal`, `ablation`, `readings`, `readings-two-loops`, `moves`, `moves-two-loops`, `quick`, `floors`,
-    /// `floors-two-loops`, `victoria-park`, `victoria-park-literal` and `victoria-park-quick` name the built-in configs;
+    /// `floors-two-loops`, `victoria-park`, `victoria-park-literal`, `victoria-park-moves` and `victoria-park-quick` name the built-in configs;
     /// anything
     /// else is a path.
     pub fn parse(s: &str) -> ConfigSource {

@@ -23,11 +23,18 @@
 //! which the weighted particle set targets; a kernel that keeps it keeps
 //! the set properly weighted.
 //!
-//! Scope: known data association (under unknown association the
-//! association depends on the pose, and the target would have to sum over
-//! it) and a proposal that samples the pose at every scan with features
-//! ([`super::proposal::PoseProposal::gaussian`], FastSLAM 2.0); both are
-//! checked when the filter is built.
+//! Under unknown association the target is conditional on the particle's
+//! own decisions at each scan of the block ([`Decisions`]: which landmark
+//! each measurement re-observed, which ones it created, which tentative
+//! landmarks it pruned), held fixed while the poses move — the quantity
+//! FastSLAM 2.0's weight is computed from, since each particle's weight
+//! is the likelihood under its own associations. The move does not
+//! revisit the associations themselves (that would need a target summing
+//! or sampling over them).
+//!
+//! Scope: a proposal that samples the pose at every scan with features
+//! ([`super::proposal::PoseProposal::gaussian`], FastSLAM 2.0), checked
+//! when the filter is built.
 
 use super::gauss::{JITTERS, PoseGaussian, cholesky3, symmetrize3};
 use super::particle::Particle;
@@ -42,6 +49,7 @@ use nalgebra::{Matrix2, Matrix3, Vector3};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 /// The data of one scan of the lag, the same for every particle.
 #[derive(Debug, Clone)]
@@ -54,9 +62,26 @@ pub(crate) struct LagScan {
     epoch: u32,
 }
 
-/// One state of a particle's trail: its pose at a scan and its map after
-/// that scan's update.
-type State<S> = (Pose, S);
+/// What one particle decided at one scan under unknown association, as
+/// its map update applied it; the block move replays these decisions.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Decisions {
+    /// Re-observed features: `(measurement index, landmark key)`.
+    pub(crate) matched: Vec<(usize, usize)>,
+    /// The measurements that created landmarks, in the order they were
+    /// created: the `m`-th got key `first_key + m`.
+    pub(crate) new: Vec<usize>,
+    /// The key of the first landmark created.
+    pub(crate) first_key: usize,
+    /// Pruning: `(key, removed)`, the landmark removed or given one more
+    /// miss ([`Particle::prune`]).
+    pub(crate) pruned: Vec<(usize, bool)>,
+}
+
+/// One state of a particle's trail: its pose at a scan, its map after that
+/// scan's update, and under unknown association the decisions that update
+/// applied (`None` under known association, where the ids decide).
+type State<S> = (Pose, S, Option<Arc<Decisions>>);
 
 /// The block move's state in a filter: its settings, the last `L` scans,
 /// every particle's trail of `L + 1` states, and what it did so far.
@@ -68,6 +93,8 @@ pub(crate) struct Lag<S> {
     scans: VecDeque<LagScan>,
     /// Per particle: the anchor, then the states of the scans in `scans`.
     trails: Vec<VecDeque<State<S>>>,
+    /// Whether the trails restart at the next scan all particles sample.
+    restart: bool,
     stats: MoveStats,
 }
 
@@ -87,6 +114,7 @@ impl<S: LandmarkStore> Lag<S> {
             pending: Vec::new(),
             scans: VecDeque::new(),
             trails: Vec::new(),
+            restart: false,
             stats: MoveStats::default(),
         };
         lag.reset(states);
@@ -97,9 +125,10 @@ impl<S: LandmarkStore> Lag<S> {
     pub(crate) fn reset(&mut self, states: &[Particle<S>]) {
         self.pending.clear();
         self.scans.clear();
+        self.restart = false;
         self.trails = states
             .iter()
-            .map(|p| VecDeque::from([(p.pose, p.map.clone())]))
+            .map(|p| VecDeque::from([(p.pose, p.map.clone(), None)]))
             .collect();
     }
 
@@ -117,18 +146,38 @@ impl<S: LandmarkStore> Lag<S> {
     /// `ancestors` the trails follow): when every particle sampled its pose
     /// at it (`Pv = 0`), the scan joins the lag and every particle's state
     /// its trail; otherwise (a scan without features) its controls wait for
-    /// the next sampled scan. Returns whether the scan was recorded.
+    /// the next sampled scan. A scan at which only some particles sampled
+    /// (unknown association) cannot join the lag: the trails restart at
+    /// the next scan where all do. Returns whether the scan was recorded.
+    /// `decisions` (unknown association) are the particles' decisions at
+    /// this scan, indexed as before the resampling.
     pub(crate) fn record(
         &mut self,
         z: &[Measurement],
         epoch: u32,
         ancestors: Option<&[usize]>,
         states: &[Particle<S>],
+        decisions: Option<&[Arc<Decisions>]>,
     ) -> bool {
         if let Some(a) = ancestors {
             self.trails = a.iter().map(|&k| self.trails[k].clone()).collect();
         }
-        if z.is_empty() || states.iter().any(|p| p.pv != Matrix3::zeros()) {
+        let decided = |i: usize| {
+            let k = ancestors.map_or(i, |a| a[i]);
+            decisions.map(|d| d[k].clone())
+        };
+        if z.is_empty() {
+            return false;
+        }
+        if states.iter().any(|p| p.pv != Matrix3::zeros()) {
+            // some particle did not sample here (unknown association: all
+            // its measurements ambiguous) while others updated their maps:
+            // the trails restart at the next scan where all sample
+            self.restart = true;
+            return false;
+        }
+        if self.restart {
+            self.reset(states);
             return false;
         }
         self.scans.push_back(LagScan {
@@ -139,8 +188,8 @@ impl<S: LandmarkStore> Lag<S> {
         if self.scans.len() > self.cfg.lag {
             self.scans.pop_front();
         }
-        for (t, p) in self.trails.iter_mut().zip(states) {
-            t.push_back((p.pose, p.map.clone()));
+        for (i, (t, p)) in self.trails.iter_mut().zip(states).enumerate() {
+            t.push_back((p.pose, p.map.clone(), decided(i)));
             if t.len() > self.cfg.lag + 1 {
                 t.pop_front();
             }
@@ -182,7 +231,7 @@ impl<S: LandmarkStore> Lag<S> {
         let d = 3 * l;
         let mut blocks = Vec::with_capacity(n * d);
         for t in &self.trails {
-            for (x, _) in t.iter().skip(1) {
+            for (x, _, _) in t.iter().skip(1) {
                 blocks.extend_from_slice(&[x.x, x.y, x.z]);
             }
         }
@@ -206,14 +255,7 @@ impl<S: LandmarkStore> Lag<S> {
                     return Ok(());
                 }
                 let mut built = Vec::with_capacity(l);
-                replay(
-                    &t[0],
-                    scans,
-                    Block::Given(b),
-                    model,
-                    false,
-                    Some(&mut built),
-                );
+                replay(t, scans, Block::Given(b), model, false, Some(&mut built));
                 if built.len() != l {
                     return Err(Error::Degenerate {
                         step: step as usize,
@@ -222,7 +264,7 @@ impl<S: LandmarkStore> Lag<S> {
                 }
                 t.truncate(1);
                 t.extend(built);
-                let (pose, map) = t.back().expect("the block is not empty");
+                let (pose, map, _) = t.back().expect("the block is not empty");
                 p.pose = *pose;
                 p.map = map.clone();
                 Ok(())
@@ -258,7 +300,7 @@ impl<S: LandmarkStore> BlockTarget for LagTarget<'_, S> {
     }
     fn log_target(&self, i: usize, block: &[f64]) -> f64 {
         replay(
-            &self.trails[i][0],
+            &self.trails[i],
             self.scans,
             Block::Given(block),
             self.model,
@@ -281,9 +323,8 @@ impl<S: LandmarkStore> BlockTarget for LagTarget<'_, S> {
         rng: &mut crate::rng::Rng,
         out: &mut [f64],
     ) -> Option<(f64, f64)> {
-        let t = &self.trails[i][0];
         Some(replay(
-            t,
+            &self.trails[i],
             self.scans,
             Block::Draw(rng, out),
             self.model,
@@ -293,7 +334,7 @@ impl<S: LandmarkStore> BlockTarget for LagTarget<'_, S> {
     }
     fn independent_log_density(&self, i: usize, block: &[f64]) -> f64 {
         replay(
-            &self.trails[i][0],
+            &self.trails[i],
             self.scans,
             Block::Given(block),
             self.model,
@@ -362,15 +403,17 @@ pub(crate) enum Block<'b> {
     Draw(&'b mut crate::rng::Rng, &'b mut [f64]),
 }
 
-/// `(log π(block), log q(block))` from `anchor` over `scans` (see the
-/// module docs), with `q` FastSLAM 2.0's proposal of the block scan by scan
-/// (each pose from its prior refined by the scan's re-observed features,
-/// [`super::fs2::refine`], with the map the block built; computed only with
-/// `with_q` or [`Block::Draw`], else 0). With `out`, the state after each
+/// `(log π(block), log q(block))` from the anchor `trail[0]` over `scans`
+/// (see the module docs), with `q` FastSLAM 2.0's proposal of the block
+/// scan by scan (each pose from its prior refined by the scan's re-observed
+/// features, [`super::fs2::refine`], with the map the block built; computed
+/// only with `with_q` or [`Block::Draw`], else 0). Scan `k` replays the
+/// decisions of `trail[k + 1]` when it has them (unknown association), else
+/// associates by the measurements' ids. With `out`, the state after each
 /// scan is pushed to it. `log π = −∞` when a covariance cannot be
-/// factorised or a pose is not finite.
+/// factorised, a pose is not finite or an id or key is missing.
 pub(crate) fn replay<S: LandmarkStore>(
-    anchor: &State<S>,
+    trail: &VecDeque<State<S>>,
     scans: &[LagScan],
     mut block: Block<'_>,
     model: &Model<'_>,
@@ -379,6 +422,7 @@ pub(crate) fn replay<S: LandmarkStore>(
 ) -> (f64, f64) {
     const FAIL: (f64, f64) = (f64::NEG_INFINITY, 0.0);
     let with_q = with_q || matches!(block, Block::Draw(..));
+    let anchor = &trail[0];
     let mut p = Particle::<S>::new(anchor.0);
     p.map = anchor.1.clone();
     let mut assoc = Associated::default();
@@ -390,23 +434,27 @@ pub(crate) fn replay<S: LandmarkStore>(
         for c in &s.controls {
             super::fs2::predict(&mut p.pose, &mut pv, model.vehicle, c, model.q);
         }
-        if associate_known(&s.z, &p.map, &mut assoc).is_err() {
+        let decided = trail.get(k + 1).and_then(|t| t.2.as_deref());
+        if decided.is_none() && associate_known(&s.z, &p.map, &mut assoc).is_err() {
             return FAIL;
         }
+        let matched: &[(usize, usize)] = match decided {
+            Some(d) => &d.matched,
+            None => &assoc.matched,
+        };
         let point = pv == Matrix3::zeros();
         let scale = pv.trace();
         let Some(prior) = PoseGaussian::new(p.pose, &pv, scale) else {
             return FAIL;
         };
-        let proposal = match (with_q, assoc.matched.is_empty()) {
+        let proposal = match (with_q, matched.is_empty()) {
             (false, _) => None,
             (true, true) => Some(prior),
             (true, false) => {
-                if !p.matched_landmarks(&assoc.matched, &mut landmarks) {
+                if !p.matched_landmarks(matched, &mut landmarks) {
                     return FAIL;
                 }
-                let refined =
-                    super::fs2::refine((p.pose, pv), &s.z, &assoc.matched, &landmarks, model.r);
+                let refined = super::fs2::refine((p.pose, pv), &s.z, matched, &landmarks, model.r);
                 match refined.and_then(|(m, c)| PoseGaussian::new(m, &c, scale)) {
                     Some(g) => Some(g),
                     None => return FAIL,
@@ -430,11 +478,28 @@ pub(crate) fn replay<S: LandmarkStore>(
             log_q += q.log_density(&x);
         }
         p.pose = x;
-        log_pi += p.log_likelihood(&s.z, &assoc.matched, model.r);
-        p.update_features(&s.z, &assoc.matched, model.r, None);
-        p.add_features(&s.z, &assoc.new, model.r, s.epoch, |j| s.z[j].id);
+        log_pi += p.log_likelihood(&s.z, matched, model.r);
+        p.update_features(&s.z, matched, model.r, None);
+        match decided {
+            None => p.add_features(&s.z, &assoc.new, model.r, s.epoch, |j| s.z[j].id),
+            Some(d) => {
+                let key = |j| d.new.iter().position(|&m| m == j).map(|m| d.first_key + m);
+                p.add_features(&s.z, &d.new, model.r, s.epoch, key);
+                for &(key, removed) in &d.pruned {
+                    if removed {
+                        p.map.remove(key);
+                    } else {
+                        p.map.update(key, |lm| lm.misses += 1);
+                    }
+                }
+            }
+        }
         if let Some(o) = out.as_deref_mut() {
-            o.push((p.pose, p.map.clone()));
+            o.push((
+                p.pose,
+                p.map.clone(),
+                trail.get(k + 1).and_then(|t| t.2.clone()),
+            ));
         }
     }
     (finite_or_neg_inf(log_pi), log_q)
@@ -499,7 +564,7 @@ mod tests {
         });
         (
             log,
-            (anchor, map),
+            (anchor, map, None),
             LagScan {
                 controls,
                 z,
@@ -541,7 +606,7 @@ mod tests {
             .unwrap();
             let x = [p.pose.x, p.pose.y, p.pose.z];
             let (lp, lq) = replay(
-                &anchor,
+                &VecDeque::from([anchor.clone()]),
                 std::slice::from_ref(&scan),
                 Block::Given(&x),
                 &model,
@@ -606,7 +671,7 @@ mod tests {
             }
         }
         let (lp, _) = replay(
-            &anchor,
+            &VecDeque::from([anchor.clone()]),
             &[scan.clone(), second.clone()],
             Block::Given(&block),
             &model,
@@ -655,6 +720,93 @@ mod tests {
         assert!(
             (lp - expect).abs() < 1e-10 * expect.abs().max(1.0),
             "{lp} vs {expect}"
+        );
+    }
+
+    /// Under unknown association a particle's trail and its recorded
+    /// decisions determine its map: replaying every particle's current
+    /// block from its anchor rebuilds its current map (the same keys,
+    /// counters and, to rounding, the same estimates) and pose, at every
+    /// scan of a run in which the move also runs, prunes and is accepted.
+    #[test]
+    fn unknown_association_trails_rebuild_the_maps() {
+        use crate::slam::association::Association;
+        use crate::slam::config::{Algorithm, SlamConfig};
+        use crate::slam::estimators::fastslam::FastSlam;
+        let log = simulate(&Map::builtin(), &SimConfig::paper(), 5).unwrap();
+        let cfg = SlamConfig {
+            particles: 12,
+            seed: 2,
+            association: Association::unknown(),
+            block_move: Some(BlockMove {
+                lag: 3,
+                independent: 0.5,
+                ..BlockMove::default()
+            }),
+            ..SlamConfig::default()
+        };
+        let mut f = FastSlam::<TreeStore>::new(Algorithm::FastSlam2, &log, &cfg).unwrap();
+        let (mut checked, mut pruned, mut restarts) = (0, 0, 0);
+        for e in log.events.iter().take(1500) {
+            f.process(e).unwrap();
+            // between scans the poses move on; the trails end at the last scan
+            if !matches!(e, Event::Observe { z, .. } if !z.is_empty()) {
+                continue;
+            }
+            let lag = f.lag.as_ref().unwrap();
+            let model = Model {
+                vehicle: &*f.vehicle,
+                q: &f.q,
+                r: &f.r,
+            };
+            let scans: Vec<LagScan> = lag.scans.iter().cloned().collect();
+            // a scan some particle did not sample restarts the trails
+            if scans.is_empty() || f.set.states().iter().any(|p| p.pv != Matrix3::zeros()) {
+                restarts += usize::from(lag.restart);
+                continue;
+            }
+            for (t, p) in lag.trails.iter().zip(f.set.states()) {
+                let block: Vec<f64> = t
+                    .iter()
+                    .skip(1)
+                    .flat_map(|s| [s.0.x, s.0.y, s.0.z])
+                    .collect();
+                let mut built = Vec::new();
+                let (lp, _) = replay(
+                    t,
+                    &scans,
+                    Block::Given(&block),
+                    &model,
+                    false,
+                    Some(&mut built),
+                );
+                assert!(lp.is_finite());
+                let (pose, map, _) = built.last().unwrap();
+                assert_eq!(*pose, p.pose);
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                map.for_each(|k, lm| a.push((k, *lm)));
+                p.map.for_each(|k, lm| b.push((k, *lm)));
+                assert_eq!(a.len(), b.len());
+                for ((ka, la), (kb, lb)) in a.iter().zip(&b) {
+                    assert_eq!(
+                        (ka, la.seen, la.misses, la.born),
+                        (kb, lb.seen, lb.misses, lb.born)
+                    );
+                    assert!((la.mean - lb.mean).norm() < 1e-9, "{la:?} {lb:?}");
+                    assert!((la.cov - lb.cov).norm() < 1e-9, "{la:?} {lb:?}");
+                }
+                pruned += t
+                    .iter()
+                    .filter_map(|s| s.2.as_ref())
+                    .map(|d| d.pruned.len())
+                    .sum::<usize>();
+                checked += 1;
+            }
+        }
+        let stats = f.move_stats().unwrap();
+        assert!(
+            checked > 1000 && pruned > 0 && restarts > 0 && stats.accepted > 0,
+            "{checked} {pruned} {restarts} {stats:?}"
         );
     }
 }

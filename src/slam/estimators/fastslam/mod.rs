@@ -253,13 +253,6 @@ impl<S: LandmarkStore> FastSlam<S> {
         let lag = match &cfg.block_move {
             None => None,
             Some(m) => {
-                if !matches!(cfg.association, Association::Known) {
-                    return Err(Error::config(
-                        "block_move",
-                        "needs known data association: under unknown association the association \
-                         depends on the pose, and the move's target would have to sum over it",
-                    ));
-                }
                 if !proposal.gaussian() {
                     return Err(Error::config(
                         "block_move",
@@ -596,6 +589,24 @@ impl<S: LandmarkStore> FastSlam<S> {
                 report.unique_ancestors = unique;
             }
         }
+        // the block move replays each particle's decisions (unknown association)
+        let decisions = match (&self.lag, self.association) {
+            (Some(_), Association::Unknown { .. }) => Some(
+                self.works
+                    .iter()
+                    .zip(self.set.states())
+                    .map(|(w, p)| {
+                        Arc::new(lag::Decisions {
+                            matched: w.assoc.matched.clone(),
+                            new: w.assoc.new.clone(),
+                            first_key: p.next_key - w.assoc.new.len(),
+                            pruned: w.keys.clone(),
+                        })
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            _ => None,
+        };
         // observers see the weighted set before resampling
         self.observers.notify(&report, &self.set);
         if report.resampled {
@@ -605,7 +616,9 @@ impl<S: LandmarkStore> FastSlam<S> {
         // the block move: after resampling, keeping the weights
         if let Some(lag) = &mut self.lag {
             let ancestors = report.resampled.then_some(&self.ancestors[..]);
-            if lag.record(z, epoch, ancestors, self.set.states()) && reobserved {
+            if lag.record(z, epoch, ancestors, self.set.states(), decisions.as_deref())
+                && reobserved
+            {
                 let model = lag::Model {
                     vehicle: &*self.vehicle,
                     q: &self.q,
