@@ -363,6 +363,22 @@ fn bad_configs_name_their_field() {
     );
 }
 
+/// PSO's own checks at their edges: a swarm needs two members, and each
+/// coefficient must be finite and non-negative (0 allowed).
+#[test]
+fn pso_refuses_a_lone_member_and_negative_or_nan_coefficients() {
+    let (f, r) = field_of("type = \"pso\"\nnp = 1");
+    assert_eq!(f, "np");
+    assert!(r.contains("at least 2"), "{r}");
+    assert!(from_toml_str("type = \"pso\"\nnp = 2").is_ok());
+    for c in ["inertia", "cognitive", "social"] {
+        assert_eq!(field_of(&format!("type = \"pso\"\n{c} = -0.5")).0, c);
+        assert_eq!(field_of(&format!("type = \"pso\"\n{c} = nan")).0, c);
+        assert_eq!(field_of(&format!("type = \"pso\"\n{c} = inf")).0, c);
+        assert!(from_toml_str(&format!("type = \"pso\"\n{c} = 0.0")).is_ok());
+    }
+}
+
 #[test]
 fn field_paths_do_not_depend_on_key_order_and_nan_is_named() {
     // TOML `nan` reaches validation as NaN and is reported with its field

@@ -216,3 +216,53 @@ fn unique_count_counts_distinct_ancestors() {
         );
     }
 }
+
+/// Multinomial resampling against its own draws inverted by hand: the
+/// sorted uniforms are the normalised partial sums of `n + 1` standard
+/// exponentials `−ln(1 − U)` from the stream, and each ancestor is the
+/// first particle whose cumulative weight exceeds its uniform (the last
+/// when rounding leaves none).
+#[test]
+fn multinomial_inverts_the_streams_exponential_spacings() {
+    use rand::RngExt;
+    let w = normalise(&[0.3, 2.0, 0.01, 1.2, 0.7, 0.0, 3.1, 0.05]);
+    for (seed, n) in [(5, 37), (6, 8), (7, 1)] {
+        let mut got = Vec::new();
+        ResamplerKind::Multinomial.resample(&w, n, &mut stream(seed, &[1]), &mut got);
+        let mut rng = stream(seed, &[1]);
+        let e: Vec<f64> = (0..=n).map(|_| -(1.0 - rng.random::<f64>()).ln()).collect();
+        let total: f64 = e.iter().sum();
+        let want: Vec<usize> = (0..n)
+            .map(|k| {
+                let u = e[..=k].iter().sum::<f64>() / total;
+                let mut cum = 0.0;
+                w.iter()
+                    .position(|wi| {
+                        cum += wi;
+                        u < cum
+                    })
+                    .unwrap_or(w.len() - 1)
+            })
+            .collect();
+        assert_eq!(got, want, "seed {seed}, n = {n}");
+    }
+}
+
+/// Residual resampling of weights whose residuals sum to zero while
+/// offspring remain to be drawn (all weights 0, an input the filters never
+/// give): the remainder is drawn uniformly, so each of the 5 particles
+/// gets n/5 = 1000 of 5000 offspring within 5 sigma (sigma = √(5000 · 0.2
+/// · 0.8) ≈ 28.3), and no index is past the end.
+#[test]
+fn residual_of_zero_residuals_draws_the_remainder_uniformly() {
+    let mut out = Vec::new();
+    ResamplerKind::Residual.resample(&[0.0; 5], 5000, &mut stream(3, &[2]), &mut out);
+    assert_eq!(out.len(), 5000);
+    let mut counts = [0usize; 5];
+    for &i in &out {
+        counts[i] += 1;
+    }
+    for c in counts {
+        assert!(c.abs_diff(1000) < 142, "{counts:?}");
+    }
+}

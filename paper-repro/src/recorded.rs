@@ -121,7 +121,7 @@ fn equal_cpu(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     let _ = writeln!(s, "### At equal CPU cost\n");
     let _ = writeln!(
         s,
-        "Each row with an optimiser against {base} at the particle count whose mean CPU per run is \
+        "Each row with an optimiser or a block move against {base} at the particle count whose mean CPU per run is \
          nearest (on a log scale) to the row's; the difference pairs run k of both (at another \
          particle count they share the log, not the filter's streams).\n"
     );
@@ -132,7 +132,9 @@ fn equal_cpu(s: &mut String, exp: &Experiment, cells: &Cells<'_>) {
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for (&(a, p), cell) in cells {
-        if a == BASE || exp.algorithms[a].optimizer.is_none() {
+        let staged =
+            exp.algorithms[a].optimizer.is_some() || cell.iter().any(|r| r.block_move.is_some());
+        if a == BASE || !staged {
             continue;
         }
         let (Some(sm), Some(cpu)) = (
