@@ -379,6 +379,28 @@ fn pso_refuses_a_lone_member_and_negative_or_nan_coefficients() {
     }
 }
 
+/// GA's own checks at their edges: two rows at least, a mutation step
+/// that is finite and non-negative, a BLX α ≥ 0 and an SBX η > 0.
+#[test]
+fn ga_refuses_a_lone_row_and_bad_operator_parameters() {
+    let (f, r) = field_of("type = \"ga\"\nnp = 1\nelitism = 0");
+    assert_eq!(f, "np");
+    assert!(r.contains("at least 2"), "{r}");
+    assert!(from_toml_str("type = \"ga\"\nnp = 2").is_ok());
+    for v in ["-0.1", "nan", "inf"] {
+        assert_eq!(
+            field_of(&format!("type = \"ga\"\nmutation_sd = {v}")).0,
+            "mutation_sd"
+        );
+        let blx = format!("type = \"ga\"\ncrossover = {{ kind = \"blx\", alpha = {v} }}");
+        assert_eq!(field_of(&blx).0, "crossover.alpha");
+    }
+    assert!(from_toml_str("type = \"ga\"\nmutation_sd = 0.0").is_ok());
+    assert!(from_toml_str("type = \"ga\"\ncrossover = { kind = \"blx\", alpha = 0.0 }").is_ok());
+    let sbx0 = "type = \"ga\"\ncrossover = { kind = \"sbx\", eta = 0.0 }";
+    assert_eq!(field_of(sbx0).0, "crossover.eta");
+}
+
 #[test]
 fn field_paths_do_not_depend_on_key_order_and_nan_is_named() {
     // TOML `nan` reaches validation as NaN and is reported with its field

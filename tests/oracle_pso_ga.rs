@@ -316,6 +316,18 @@ fn ga_generation(
     rng: &mut Rng,
     counts: &mut GaCounts,
 ) {
+    ga_generation_on(bowl, cfg, genomes, fitness, rng, counts)
+}
+
+/// [`ga_generation`] with the objective `f`.
+fn ga_generation_on(
+    f: fn(usize, &[f64]) -> f64,
+    cfg: &GaConfig,
+    genomes: &mut Vec<f64>,
+    fitness: &mut [f64],
+    rng: &mut Rng,
+    counts: &mut GaCounts,
+) {
     let np = fitness.len();
     let pm = cfg.mutation_rate.unwrap_or(1.0 / 3.0);
     let mut order: Vec<usize> = (0..np).collect();
@@ -366,7 +378,7 @@ fn ga_generation(
         }
     }
     for i in 0..np {
-        fitness[i] = bowl(i, &next[3 * i..3 * i + 3]);
+        fitness[i] = f(i, &next[3 * i..3 * i + 3]);
     }
     *genomes = next;
 }
@@ -438,6 +450,45 @@ fn ga_generations_equal_the_hand_written_operators_bit_for_bit() {
             "config {c}: {counts:?}"
         );
     }
+}
+
+/// On a flat objective every tournament is a tie: the first row drawn
+/// wins (a later one only when strictly better), and the elites are the
+/// first rows by index, as the hand-written generation has it.
+#[test]
+fn ga_ties_keep_the_first_row_drawn() {
+    fn flat(_: usize, _: &[f64]) -> f64 {
+        1.0
+    }
+    let cfg = &ga_configs()[1];
+    let mut pop = population(cfg.np, 40);
+    let (mut genomes, mut fitness) = (pop.genomes.clone(), pop.objectives.clone());
+    let mut rng = stream(40, &[7]);
+    let mut mine = rng.clone();
+    let mut state = cfg.start(&pop).unwrap();
+    let mut counts = GaCounts::default();
+    for generation in 1..=4 {
+        cfg.step(
+            &mut state,
+            &mut pop,
+            &mut Evaluator::new(&mut flat),
+            &mut rng,
+        );
+        ga_generation_on(
+            flat,
+            cfg,
+            &mut genomes,
+            &mut fitness,
+            &mut mine,
+            &mut counts,
+        );
+        assert_eq!(
+            bits(&pop.genomes),
+            bits(&genomes),
+            "generation {generation}"
+        );
+    }
+    assert!(fitness.iter().all(|&f| f == 1.0));
 }
 
 #[test]
