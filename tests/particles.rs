@@ -91,3 +91,25 @@ fn parts_mut_gives_the_states_and_their_weights() {
     // weights 0, 2, 3: (20·2 + 60·3) / 5
     assert!(close(s.weighted_mean(|x| *x), 220.0 / 5.0));
 }
+
+#[test]
+fn normalize_into_gives_weights_total_and_ess_at_once() {
+    let mut s = set();
+    let mut w = vec![9.0];
+    let (log_total, ess) = s.normalize_into(&mut w);
+    assert!(close(log_total, OFFSET + 6f64.ln()));
+    assert!(close(ess, 36.0 / 14.0));
+    for (k, want) in [1.0f64, 2.0, 3.0].into_iter().enumerate() {
+        assert!(close(w[k], want / 6.0), "{w:?}");
+        assert!(close(s.log_weights()[k], (want / 6.0).ln()), "{:?}", s.log_weights());
+    }
+}
+
+#[test]
+fn unique_count_counts_unsorted_ancestors_too() {
+    use metapf::particles::unique_count;
+    assert_eq!(unique_count(&[3, 1, 3, 0, 1], 4), 3);
+    assert_eq!(unique_count(&[2, 0, 0, 1], 4), 3);
+    assert_eq!(unique_count(&[0, 0, 2, 3], 4), 3);
+    assert_eq!(unique_count(&[], 4), 0);
+}
