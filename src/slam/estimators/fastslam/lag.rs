@@ -24,7 +24,7 @@
 //! the set properly weighted.
 //!
 //! Under unknown association the target is conditional on the particle's
-//! own decisions at each scan of the block ([`Decisions`]: which landmark
+//! own decisions at each scan of the block (`Decisions`: which landmark
 //! each measurement re-observed, which ones it created, which tentative
 //! landmarks it pruned), held fixed while the poses move — the quantity
 //! FastSLAM 2.0's weight is computed from, since each particle's weight
