@@ -101,7 +101,11 @@ fn normalize_into_gives_weights_total_and_ess_at_once() {
     assert!(close(ess, 36.0 / 14.0));
     for (k, want) in [1.0f64, 2.0, 3.0].into_iter().enumerate() {
         assert!(close(w[k], want / 6.0), "{w:?}");
-        assert!(close(s.log_weights()[k], (want / 6.0).ln()), "{:?}", s.log_weights());
+        assert!(
+            close(s.log_weights()[k], (want / 6.0).ln()),
+            "{:?}",
+            s.log_weights()
+        );
     }
 }
 
