@@ -78,6 +78,19 @@ pub(crate) struct Decisions {
     pub(crate) pruned: Vec<(usize, bool)>,
 }
 
+impl Decisions {
+    /// The decisions of a map update that applied `assoc` and the pruning
+    /// `pruned`, leaving the particle's next free key at `next_key`.
+    pub(crate) fn after(assoc: &Associated, pruned: &[(usize, bool)], next_key: usize) -> Self {
+        Self {
+            matched: assoc.matched.clone(),
+            new: assoc.new.clone(),
+            first_key: next_key - assoc.new.len(),
+            pruned: pruned.to_vec(),
+        }
+    }
+}
+
 /// One state of a particle's trail: its pose at a scan, its map after that
 /// scan's update, and under unknown association the decisions that update
 /// applied (`None` under known association, where the ids decide).
@@ -483,15 +496,10 @@ pub(crate) fn replay<S: LandmarkStore>(
         match decided {
             None => p.add_features(&s.z, &assoc.new, model.r, s.epoch, |j| s.z[j].id),
             Some(d) => {
-                let key = |j| d.new.iter().position(|&m| m == j).map(|m| d.first_key + m);
-                p.add_features(&s.z, &d.new, model.r, s.epoch, key);
-                for &(key, removed) in &d.pruned {
-                    if removed {
-                        p.map.remove(key);
-                    } else {
-                        p.map.update(key, |lm| lm.misses += 1);
-                    }
-                }
+                // the keys the filter gave: the next free ones from first_key
+                p.next_key = d.first_key;
+                p.add_features(&s.z, &d.new, model.r, s.epoch, |_| None);
+                p.apply_pruning(&d.pruned);
             }
         }
         if let Some(o) = out.as_deref_mut() {

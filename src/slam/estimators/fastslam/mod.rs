@@ -595,14 +595,7 @@ impl<S: LandmarkStore> FastSlam<S> {
                 self.works
                     .iter()
                     .zip(self.set.states())
-                    .map(|(w, p)| {
-                        Arc::new(lag::Decisions {
-                            matched: w.assoc.matched.clone(),
-                            new: w.assoc.new.clone(),
-                            first_key: p.next_key - w.assoc.new.len(),
-                            pruned: w.keys.clone(),
-                        })
-                    })
+                    .map(|(w, p)| Arc::new(lag::Decisions::after(&w.assoc, &w.keys, p.next_key)))
                     .collect::<Vec<_>>(),
             ),
             _ => None,

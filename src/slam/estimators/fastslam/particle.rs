@@ -158,8 +158,14 @@ impl<S: LandmarkStore> Particle<S> {
                 keys.push((key, tentative || (missed && lm.misses + 1 >= max_misses)));
             }
         });
+        self.apply_pruning(keys)
+    }
+
+    /// Applies pruning decisions `(key, remove)`: the landmark removed, or
+    /// given one more miss. Returns the number removed.
+    pub(crate) fn apply_pruning(&mut self, keys: &[(usize, bool)]) -> usize {
         let mut removed = 0;
-        for &(key, remove) in keys.iter() {
+        for &(key, remove) in keys {
             if remove {
                 self.map.remove(key);
                 removed += 1;
