@@ -39,6 +39,15 @@ enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
     },
+    /// Compare two outputs of one experiment cell by cell, paired by run:
+    /// each side's mean and the paired difference A − B with its 95 % CI
+    /// (robot and landmark RMSE, NEES in band, NEES median), as Markdown.
+    Compare {
+        /// Output directory A (with runs.jsonl).
+        a: PathBuf,
+        /// Output directory B (with runs.jsonl), the same experiment.
+        b: PathBuf,
+    },
 }
 
 #[derive(Args)]
@@ -96,6 +105,9 @@ where
                 dirs.len(),
                 out.display()
             );
+        }),
+        Some(Command::Compare { a, b }) => crate::compare::compare(&a, &b).map(|cells| {
+            print!("{}", crate::compare::markdown(&a, &b, &cells));
         }),
         Some(Command::Run(args)) => run_cmd(args),
         None => run_cmd(cli.run),

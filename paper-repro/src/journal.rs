@@ -178,41 +178,7 @@ mod tests {
     const EXP: &str = "e1e1";
 
     fn record(run: usize) -> RunRecord {
-        RunRecord {
-            algorithm: "A".into(),
-            particles: 10,
-            run,
-            data_seed: 1,
-            filter_seed: 2,
-            optimizer: None,
-            robot_rmse: 1.25,
-            landmark_rmse: f64::NAN,
-            map_size: 0,
-            nees_mean: None,
-            nees_median: None,
-            nees_undefined: 0,
-            nees_in_band: None,
-            ess_mean: Some(3.0),
-            ess_min: Some(f64::INFINITY),
-            resamples: 0,
-            unique_mean: None,
-            unique_min: None,
-            pose_spread_mean: None,
-            distinct_ancestors: Vec::new(),
-            common_ancestor_share: None,
-            block_move: None,
-            robot_max_pe: None,
-            landmark_max_pe: None,
-            generations_mean: None,
-            generations_max: None,
-            last_improvement_mean: None,
-            strategy: None,
-            selected_at: None,
-            association: None,
-            max_error: None,
-            cpu_s: None,
-            wall_time_s: 0.5,
-        }
+        RunRecord::example(run)
     }
 
     #[test]

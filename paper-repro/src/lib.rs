@@ -3,7 +3,8 @@
 //!
 //! The binary `paper-repro` runs an experiment config (TOML under
 //! `configs/`) and writes Tables 2–3, Figs. 1–5, `runs.jsonl` and
-//! `REPORT.md`; `paper-repro merge` joins shard outputs. This library is the
+//! `REPORT.md`; `paper-repro merge` joins shard outputs, `paper-repro compare`
+//! pairs two outputs cell by cell. This library is the
 //! same code, callable from tests:
 //!
 //! - [`config`]: experiment TOML and its validation;
@@ -19,10 +20,12 @@
 //! - [`progress`]: a bar on a terminal, log lines with ETA elsewhere;
 //! - [`stats`], [`tables`], [`figures`], [`report`], [`floors`], [`recorded`]: computed from
 //!   those files ([`recorded`]: the sections of an experiment on recorded data);
-//! - [`merge`]: shard outputs → the same tables, figures and report.
+//! - [`merge`]: shard outputs → the same tables, figures and report;
+//! - [`compare`]: two outputs of one experiment, paired cell by cell (`paper-repro compare A B`).
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod compare;
 pub mod config;
 pub mod crash;
 pub mod execute;

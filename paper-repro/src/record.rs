@@ -384,3 +384,46 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
 pub fn io_err(path: &Path, e: std::io::Error) -> Error {
     Error::file(path.display().to_string(), e.to_string())
 }
+
+#[cfg(test)]
+impl RunRecord {
+    /// A record with every field set (for tests): algorithm `A`, 10
+    /// particles, data seed 1, robot RMSE 1.25.
+    pub(crate) fn example(run: usize) -> RunRecord {
+        RunRecord {
+            algorithm: "A".into(),
+            particles: 10,
+            run,
+            data_seed: 1,
+            filter_seed: 2,
+            optimizer: None,
+            robot_rmse: 1.25,
+            landmark_rmse: f64::NAN,
+            map_size: 0,
+            nees_mean: None,
+            nees_median: None,
+            nees_undefined: 0,
+            nees_in_band: None,
+            ess_mean: Some(3.0),
+            ess_min: Some(f64::INFINITY),
+            resamples: 0,
+            unique_mean: None,
+            unique_min: None,
+            pose_spread_mean: None,
+            distinct_ancestors: Vec::new(),
+            common_ancestor_share: None,
+            block_move: None,
+            robot_max_pe: None,
+            landmark_max_pe: None,
+            generations_mean: None,
+            generations_max: None,
+            last_improvement_mean: None,
+            strategy: None,
+            selected_at: None,
+            association: None,
+            max_error: None,
+            cpu_s: None,
+            wall_time_s: 0.5,
+        }
+    }
+}
