@@ -165,8 +165,13 @@ pub fn markdown(a: &Path, b: &Path, cells: &[CellComparison]) -> String {
     for c in cells {
         let diff = match &c.difference {
             Some(d) => match d.ci95 {
-                Some(h) => format!("{:+.4} [{:+.4}, {:+.4}]", d.mean, d.mean - h, d.mean + h),
-                None => format!("{:+.4}", d.mean),
+                Some(h) => format!(
+                    "{} [{}, {}]",
+                    signed(d.mean),
+                    signed(d.mean - h),
+                    signed(d.mean + h)
+                ),
+                None => signed(d.mean),
             },
             None => "—".into(),
         };
@@ -183,6 +188,18 @@ pub fn markdown(a: &Path, b: &Path, cells: &[CellComparison]) -> String {
         );
     }
     s
+}
+
+/// A signed difference: four decimals, or three significant digits
+/// below 10⁻³ (so that a change in the last bits does not print as 0).
+fn signed(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() < 1e-3 {
+        format!("{x:+.2e}")
+    } else {
+        format!("{x:+.4}")
+    }
 }
 
 #[cfg(test)]
@@ -239,6 +256,10 @@ mod tests {
         assert!((y.mean - 1.02).abs() < 1e-12, "{}", y.mean);
         assert_eq!(robot("Z").verdict, Verdict::WithinNoise);
         assert_eq!(robot("Z").pairs, 5);
+        assert_eq!(
+            (signed(0.0), signed(-2.5e-9), signed(0.01234)),
+            ("0".into(), "-2.50e-9".into(), "+0.0123".into())
+        );
         // the landmark RMSE is the same in every record: identical
         assert!(
             cells
