@@ -1,4 +1,7 @@
-//! Small numerical helpers: log-sum-exp, angle wrapping.
+//! Small numerical helpers: log-sum-exp, angle wrapping, and four-lane
+//! arithmetic that gives the same bits on every SIMD backend ([`lanes`]).
+
+pub mod lanes;
 
 use std::f64::consts::PI;
 

@@ -24,12 +24,12 @@
 use super::Work;
 use super::gauss::PoseGaussian;
 use super::particle::Particle;
+use crate::num::lanes::{self, F64x4};
 use crate::num::wrap_angle;
 use crate::optim::GenomeProblem;
 use crate::slam::log::Measurement;
 use crate::slam::maps::store::LandmarkStore;
 use crate::slam::readings::{FitnessCovariance, SearchBox};
-use crate::slam::simulation::sensor::{innovation, observe};
 use crate::slam::simulation::vehicle::Pose;
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
@@ -145,34 +145,46 @@ impl<'a, S: LandmarkStore> PoseProblem<'a, S> {
     }
 
     /// The eq. 21 objective of pose `g` for particle `i` (with the
-    /// configured [`FitnessCovariance`]).
+    /// configured [`FitnessCovariance`]): the four-lane evaluation with `g`
+    /// in every lane, so that it equals what [`GenomeProblem::objectives`]
+    /// gives for the same pose to the bit.
     #[inline]
     pub fn objective_at(&self, i: usize, g: &Pose) -> f64 {
-        self.particle_objective(i)(g)
+        let s = F64x4::splat;
+        self.objectives4(i, [s(g.x), s(g.y), s(g.z)])[0]
     }
 
-    /// The eq. 21 objective of particle `i` as a function of the pose,
-    /// with what depends only on `i` looked up once.
-    #[inline(always)]
-    fn particle_objective(&self, i: usize) -> impl Fn(&Pose) -> f64 + '_ {
-        let missing = self.missing[i];
-        let base = self.sf_norm.get(i).copied().unwrap_or(0.0);
-        let features = &self.features[self.first[i]..self.first[i + 1]];
-        let prior = self.with_prior.then(|| self.priors[i].as_ref());
-        move |g: &Pose| {
-            if missing {
-                return f64::INFINITY;
-            }
-            let mut f = base;
-            for k in features {
-                let nu = innovation(&k.z, &observe(g, &k.mean));
-                f += 0.5 * (k.w * nu).dot(&nu);
-            }
-            if let Some(prior) = prior {
-                f -= prior.map_or(f64::NEG_INFINITY, |pr| pr.log_density(g));
-            }
-            if f.is_nan() { f64::INFINITY } else { f }
+    /// The eq. 21 objective of particle `i` at four poses (`x`, `y`, `φ`
+    /// lane by lane): each feature's `½ νᵀ W ν` for all four at once,
+    /// the range as `√(dx² + dy²)` and the bearing by [`lanes::atan2`]
+    /// (so every lane's bits are the same whatever the vector width, see
+    /// [`lanes`]).
+    #[inline]
+    fn objectives4(&self, i: usize, [x, y, phi]: [F64x4; 3]) -> [f64; 4] {
+        if self.missing[i] {
+            return [f64::INFINITY; 4];
         }
+        let s = F64x4::splat;
+        let mut f = s(self.sf_norm.get(i).copied().unwrap_or(0.0));
+        for k in &self.features[self.first[i]..self.first[i + 1]] {
+            let dx = s(k.mean.x) - x;
+            let dy = s(k.mean.y) - y;
+            let nu_r = s(k.z.x) - (dx * dx + dy * dy).sqrt();
+            let nu_b = lanes::wrap_angle(s(k.z.y) - (lanes::atan2(dy, dx) - phi));
+            let wr = s(k.w[(0, 0)]) * nu_r + s(k.w[(0, 1)]) * nu_b;
+            let wb = s(k.w[(1, 0)]) * nu_r + s(k.w[(1, 1)]) * nu_b;
+            f += s(0.5) * (wr * nu_r + wb * nu_b);
+        }
+        let mut f = f.to_array();
+        if self.with_prior {
+            let (x, y, phi) = (x.to_array(), y.to_array(), phi.to_array());
+            for (l, f) in f.iter_mut().enumerate() {
+                *f -= self.priors[i].as_ref().map_or(f64::NEG_INFINITY, |pr| {
+                    pr.log_density(&Pose::new(x[l], y[l], phi[l]))
+                });
+            }
+        }
+        f.map(|v| if v.is_nan() { f64::INFINITY } else { v })
     }
 }
 
@@ -208,10 +220,18 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
     fn objective(&self, i: usize, g: &[f64]) -> f64 {
         self.objective_at(i, &Pose::new(g[0], g[1], g[2]))
     }
+    /// Four genomes at a time in the lanes of [`Self::objectives4`]; a
+    /// last group of fewer than four fills its empty lanes with its first.
     fn objectives(&self, i: usize, genomes: &[f64], out: &mut [f64]) {
-        let f = self.particle_objective(i);
-        for (g, o) in genomes.chunks_exact(3).zip(out.iter_mut()) {
-            *o = f(&Pose::new(g[0], g[1], g[2]));
+        for (g, o) in genomes.chunks(12).zip(out.chunks_mut(4)) {
+            let lane = |j: usize| {
+                F64x4::new(std::array::from_fn(|l| {
+                    let r = if 3 * l < g.len() { l } else { 0 };
+                    g[3 * r + j]
+                }))
+            };
+            let f = self.objectives4(i, [lane(0), lane(1), lane(2)]);
+            o.copy_from_slice(&f[..o.len()]);
         }
     }
     fn is_angle(&self, j: usize) -> bool {
@@ -262,5 +282,92 @@ mod tests {
         for j in 0..3 {
             assert!((hi[j] - lo[j] - 2.0 * SIGMA_FLOOR).abs() < 1e-15);
         }
+    }
+
+    /// Two particles with features (one with none, one marked missing):
+    /// the lane objective against eq. 21 written with the scalar sensor
+    /// model (`observe`, `innovation`, `hypot`, libm's `atan2`), and one
+    /// genome alone against the same genome among others, to the bit.
+    #[test]
+    fn the_lane_objective_is_eq_21_and_agrees_with_itself() {
+        use crate::rng::stream;
+        use crate::slam::simulation::sensor::{innovation, observe};
+        use rand::RngExt;
+        let mut rng = stream(5, &[1]);
+        let set: Vec<Particle<FlatStore>> = (0..4)
+            .map(|_| Particle::new(Pose::new(0.0, 0.0, 0.0)))
+            .collect();
+        let mut features = vec![];
+        let mut first = vec![0];
+        for i in 0..4 {
+            for _ in 0..[6, 0, 3, 2][i] {
+                let a = Matrix2::new(
+                    rng.random_range(0.5..2.0),
+                    rng.random_range(-0.3..0.3),
+                    0.0,
+                    rng.random_range(0.5..2.0),
+                );
+                features.push(Feature {
+                    z: Vector2::new(rng.random_range(1.0..20.0), rng.random_range(-PI..PI)),
+                    mean: Vector2::new(
+                        rng.random_range(-15.0..15.0),
+                        rng.random_range(-15.0..15.0),
+                    ),
+                    w: a * a.transpose(),
+                });
+            }
+            first.push(features.len());
+        }
+        let problem = PoseProblem {
+            particles: &set,
+            works: &[],
+            features,
+            first,
+            missing: vec![false, false, false, true],
+            priors: vec![None; 4],
+            box_sigmas: 3.0,
+            cloud: None,
+            sf_norm: vec![0.25, 0.0, -1.0, 0.0],
+            with_prior: false,
+        };
+        let eq21 = |i: usize, g: &Pose| {
+            let mut f = problem.sf_norm[i];
+            for k in &problem.features[problem.first[i]..problem.first[i + 1]] {
+                let nu = innovation(&k.z, &observe(g, &k.mean));
+                f += 0.5 * (k.w * nu).dot(&nu);
+            }
+            f
+        };
+        for n in 1..=9 {
+            let genomes: Vec<f64> = (0..3 * n)
+                .map(|j| {
+                    if j % 3 == 2 {
+                        rng.random_range(-PI..PI)
+                    } else {
+                        rng.random_range(-12.0..12.0)
+                    }
+                })
+                .collect();
+            for i in 0..4 {
+                let mut out = vec![f64::NAN; n];
+                problem.objectives(i, &genomes, &mut out);
+                for (g, o) in genomes.chunks(3).zip(&out) {
+                    let pose = Pose::new(g[0], g[1], g[2]);
+                    let alone = problem.objective(i, g);
+                    assert_eq!(o.to_bits(), alone.to_bits(), "particle {i}, {n} genomes");
+                    if i == 3 {
+                        assert_eq!(alone, f64::INFINITY, "a missing landmark");
+                        continue;
+                    }
+                    let want = eq21(i, &pose);
+                    assert!(
+                        (alone - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                        "particle {i}: {alone} vs {want}"
+                    );
+                }
+            }
+        }
+        // a NaN genome gives +inf, not NaN
+        assert_eq!(problem.objective(0, &[f64::NAN, 0.0, 0.0]), f64::INFINITY);
     }
 }
