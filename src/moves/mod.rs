@@ -45,7 +45,7 @@
 
 use crate::error::{Error, Result};
 use crate::num::wrap_angle;
-use crate::optim::algorithms::demc::two_others;
+use crate::optim::algorithms::demc::{accept, two_others};
 use crate::par::prelude::*;
 use crate::rng::{purpose, stream};
 use rand::RngExt;
@@ -337,8 +337,7 @@ impl BlockMove {
                             };
                             let q_old = target.independent_log_density(i, b);
                             let log_alpha = (finite_or_neg_inf(new) - q_new) - (*lp - q_old);
-                            let u: f64 = rng.random();
-                            return if u.ln() < log_alpha && new > f64::NEG_INFINITY {
+                            return if accept(rng.random(), log_alpha) && new > f64::NEG_INFINITY {
                                 b.copy_from_slice(prop);
                                 *lp = new;
                                 1
@@ -361,8 +360,7 @@ impl BlockMove {
                             prop[j] = if angles[j] { wrap_angle(v) } else { v };
                         }
                         let new = finite_or_neg_inf(target.log_target(i, prop));
-                        let u: f64 = rng.random();
-                        if u.ln() < new - *lp {
+                        if accept(rng.random(), new - *lp) {
                             b.copy_from_slice(prop);
                             *lp = new;
                             1

@@ -190,8 +190,7 @@ impl WeightOptimizer for DeMcConfig {
                         }
                         let (lp, f) = (prior(problem, i, prop)?, problem.objective(i, prop));
                         let log_alpha = log_target(lp, f) - log_target(st.0, st.1);
-                        let u: f64 = rng.random();
-                        if u.ln() < log_alpha {
+                        if accept(rng.random(), log_alpha) {
                             g.copy_from_slice(prop);
                             *st = (lp, f);
                             Ok(1)
@@ -225,6 +224,16 @@ impl WeightOptimizer for DeMcConfig {
     }
 }
 
+/// The Metropolis–Hastings test for a uniform draw `u` on `[0, 1)`:
+/// accept when `ln u < log α`. Strict, so that a proposal where the target
+/// is zero (`log α = −∞`) is refused even at `u = 0`, which the draw can
+/// give (`ln 0 = −∞`); a NaN `log α` is refused too. Shared by the de-mc
+/// stage and the block move ([`crate::moves`]).
+#[inline]
+pub(crate) fn accept(u: f64, log_alpha: f64) -> bool {
+    u.ln() < log_alpha
+}
+
 /// Two distinct indices in `0..n`, both different from `i`, uniformly
 /// (two draws from `rng`); `n ≥ 3`.
 pub(crate) fn two_others(rng: &mut crate::rng::Rng, i: usize, n: usize) -> (usize, usize) {
@@ -252,4 +261,24 @@ fn spread(g: &[f64], d: usize, j: usize) -> f64 {
         .sum::<f64>()
         / n)
         .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::accept;
+
+    #[test]
+    fn the_metropolis_test_is_strict() {
+        let ln = f64::ln;
+        assert!(
+            !accept(0.0, f64::NEG_INFINITY),
+            "a zero target is refused even at u = 0"
+        );
+        assert!(accept(0.0, -1e300));
+        assert!(!accept(0.5, ln(0.5)), "a tie is refused");
+        assert!(accept(0.5, ln(0.5000001)));
+        assert!(!accept(0.6, ln(0.5)));
+        assert!(accept(0.999, 0.0) && accept(0.999, f64::INFINITY));
+        assert!(!accept(0.0, f64::NAN) && !accept(0.3, f64::NAN));
+    }
 }
