@@ -16,8 +16,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
+/// A metric's value in a record, if it has one.
+type MetricOf = fn(&RunRecord) -> Option<f64>;
+
 /// The metrics compared, with their labels.
-const METRICS: [(&str, fn(&RunRecord) -> Option<f64>); 4] = [
+const METRICS: [(&str, MetricOf); 4] = [
     ("robot RMSE", |r| Some(r.robot_rmse)),
     ("landmark RMSE", |r| Some(r.landmark_rmse)),
     ("NEES in band", |r| r.nees_in_band),

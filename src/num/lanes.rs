@@ -182,7 +182,7 @@ mod tests {
                 pairs.push((s * d, 1.0)); // the diagonal |y| = |x|
                 pairs.push((s * d, -1.0));
                 pairs.push((s * SMALL * d, 1.0)); // the reduction threshold
-                pairs.push((-1.0 * d * 1e-8, -1.0 * s)); // the cut, from both sides
+                pairs.push((s * d * 1e-8, -1.0)); // the cut, from both sides
             }
         }
         let (e, at) = worst(&pairs);

@@ -220,7 +220,7 @@ impl<S: LandmarkStore> GenomeProblem for PoseProblem<'_, S> {
     fn objective(&self, i: usize, g: &[f64]) -> f64 {
         self.objective_at(i, &Pose::new(g[0], g[1], g[2]))
     }
-    /// Four genomes at a time in the lanes of [`Self::objectives4`]; a
+    /// Four genomes at a time in the lanes of `objectives4`; a
     /// last group of fewer than four fills its empty lanes with its first.
     fn objectives(&self, i: usize, genomes: &[f64], out: &mut [f64]) {
         for (g, o) in genomes.chunks(12).zip(out.chunks_mut(4)) {
