@@ -79,9 +79,9 @@ fn load(dir: &Path) -> Result<BTreeMap<Key, RunRecord>> {
     Ok(out)
 }
 
-/// Compares the outputs in `a` and `b`, cell by cell (cells in `a`'s
-/// order of algorithm, then particle count); cells only one side has are
-/// left out (and counted by [`compare`]'s caller from the sizes).
+/// Compares the outputs in `a` and `b`, cell by cell (ordered by
+/// algorithm name, then particle count); runs only one side has are left
+/// out.
 pub fn compare(a: &Path, b: &Path) -> Result<Vec<CellComparison>> {
     let (ra, rb) = (load(a)?, load(b)?);
     let mut cells: BTreeMap<(String, usize), Vec<(&RunRecord, &RunRecord)>> = BTreeMap::new();

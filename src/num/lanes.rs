@@ -18,9 +18,9 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 /// Four `f64` lanes.
 pub type F64x4 = wide::f64x4;
 
-/// `tan(π/8)` rounded up: below it `atan` is taken directly, above it
-/// through `π/4 + atan((t − 1)/(t + 1))` (Cephes' 0.66 threshold, which
-/// is inside the same interval, is kept).
+/// Cephes' reduction threshold: for `t ≤ 0.66` the rational form is used
+/// on `t` itself, above it on `(t − 1)/(t + 1) ∈ (−0.21, 0]` through
+/// `atan t = π/4 + atan((t − 1)/(t + 1))`.
 const SMALL: f64 = 0.66;
 /// The low part of `π/4` (`π/4 − FRAC_PI_4`), added after the reduction.
 const PI_4_LO: f64 = 3.061_616_997_868_383e-17;
@@ -79,10 +79,10 @@ pub fn atan2(y: F64x4, x: F64x4) -> F64x4 {
     y.is_sign_negative().select(-a, a)
 }
 
-/// Wraps each lane to `(−π, π]`, as [`super::wrap_angle`] does, by
-/// adding or subtracting `2π` (exact for `|v| ≤ 5π`, the range eq. 21's
-/// innovations reach with wrapped inputs); a lane outside that range is
-/// wrapped by [`super::wrap_angle`] itself.
+/// Wraps each lane to `(−π, π]`, as [`super::wrap_angle`] does, by at most
+/// two additions or subtractions of `2π` (enough for `|v| ≤ 5π`, the range
+/// eq. 21's innovations reach with wrapped inputs); when a lane lies
+/// outside that range all four are wrapped by [`super::wrap_angle`].
 #[inline]
 pub fn wrap_angle(v: F64x4) -> F64x4 {
     let (pi, tau) = (splat(PI), splat(TAU));
