@@ -117,6 +117,88 @@ mod tests {
         assert!((kf.log_likelihood - (ll0 + ll1)).abs() < 1e-12);
     }
 
+    /// Against batch Gaussian conditioning, with no value that makes a
+    /// product equal a sum or a quotient (σ = 1 or 2 would): the model's
+    /// joint law of `(x_0..x_{T-1}, y_0..y_{T-1})` is Gaussian with
+    /// `Var x_s = a^{2s} σ0² + σx² Σ_{k<s} a^{2k}`,
+    /// `Cov(x_s, x_t) = a^{t-s} Var x_s` (s ≤ t), `Cov(y_s, y_t) =
+    /// Cov(x_s, x_t) + σy² [s = t]`, `Cov(x_t, y_s) = Cov(x_t, x_s)`; so
+    /// `E[x_t | y_{0:t}] = Σ_xy Σ_yy⁻¹ y`, `Var = Var x_t − Σ_xy Σ_yy⁻¹ Σ_yx`
+    /// and `log p(y_{0:T-1}) = log N(y; 0, Σ_yy)`.
+    #[test]
+    fn agrees_with_batch_gaussian_conditioning() {
+        use nalgebra::{DMatrix, DVector};
+        let model = LinearGaussian {
+            a: 0.83,
+            sigma_x: 0.7,
+            sigma_y: 1.3,
+            sigma0: 2.1,
+        };
+        let ys = [0.4, -1.7, 2.2, 0.9, -0.3, 1.6];
+        let kf = kalman_filter(&model, &ys).unwrap();
+        let (a, sx2, sy2) = (model.a, model.sigma_x.powi(2), model.sigma_y.powi(2));
+        let var = |s: usize| {
+            a.powi(2 * s as i32) * model.sigma0.powi(2)
+                + sx2 * (0..s).map(|k| a.powi(2 * k as i32)).sum::<f64>()
+        };
+        let cov = |s: usize, t: usize| {
+            let (s, t) = (s.min(t), s.max(t));
+            a.powi((t - s) as i32) * var(s)
+        };
+        for t in 0..ys.len() {
+            let n = t + 1;
+            let syy = DMatrix::from_fn(n, n, |i, j| cov(i, j) + if i == j { sy2 } else { 0.0 });
+            let sxy = DVector::from_fn(n, |i, _| cov(t, i));
+            let y = DVector::from_column_slice(&ys[..n]);
+            let chol = syy.clone().cholesky().unwrap();
+            let mean = sxy.dot(&chol.solve(&y));
+            let v = var(t) - sxy.dot(&chol.solve(&sxy));
+            assert!((kf.means[t] - mean).abs() < 1e-12, "mean {t}");
+            assert!((kf.variances[t] - v).abs() < 1e-12, "variance {t}");
+            if n == ys.len() {
+                let quad = y.dot(&chol.solve(&y));
+                let log_det = 2.0 * chol.l().diagonal().map(f64::ln).sum();
+                let ll = -0.5 * (quad + log_det + n as f64 * (2.0 * std::f64::consts::PI).ln());
+                assert!(
+                    (kf.log_likelihood - ll).abs() < 1e-11,
+                    "{} vs {ll}",
+                    kf.log_likelihood
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn each_noise_and_the_coefficient_are_checked() {
+        for (field, bad) in [
+            ("sigma_x", f64::NAN),
+            ("sigma_y", -1.0),
+            ("sigma0", f64::INFINITY),
+            ("a", f64::NAN),
+        ] {
+            let mut m = LinearGaussian::default();
+            match field {
+                "sigma_x" => m.sigma_x = bad,
+                "sigma_y" => m.sigma_y = bad,
+                "sigma0" => m.sigma0 = bad,
+                _ => m.a = bad,
+            }
+            let e = kalman_filter(&m, &[1.0]).unwrap_err();
+            assert!(
+                e.to_string().contains(&format!("`{field}`")),
+                "{field}: {e}"
+            );
+        }
+        // a = 0 (no memory) and a negative a are valid models
+        for a in [0.0, -0.9] {
+            let m = LinearGaussian {
+                a,
+                ..LinearGaussian::default()
+            };
+            assert!(kalman_filter(&m, &[1.0, 2.0]).is_ok());
+        }
+    }
+
     #[test]
     fn empty_data_has_zero_log_likelihood() {
         let kf = kalman_filter(&LinearGaussian::default(), &[]).unwrap();

@@ -242,6 +242,39 @@ mod tests {
     }
 
     #[test]
+    fn two_pairs_are_enough_and_one_is_not() {
+        let truth = Rigid2 {
+            angle: -0.4,
+            translation: Vector2::new(2.0, 5.0),
+        };
+        let src = [Vector2::new(1.0, -1.0), Vector2::new(-3.0, 2.0)];
+        let dst: Vec<_> = src.iter().map(|p| truth.apply(p)).collect();
+        let fit = fit_rigid_2d(&src, &dst).unwrap();
+        assert!((fit.angle + 0.4).abs() < 1e-12);
+        assert!((fit.translation - truth.translation).norm() < 1e-12);
+        let e = fit_rigid_2d(&src[..1], &dst[..1]).unwrap_err();
+        assert!(
+            e.to_string().contains("at least 2 point pairs, got 1"),
+            "{e}"
+        );
+    }
+
+    /// The source points coincide when their spread `Σ |s'|²` is at most
+    /// `1e-24 · n`: two points `d` apart have a spread of `d² / 2`.
+    #[test]
+    fn coincident_sources_are_told_by_their_spread_per_pair() {
+        let pair = |d: f64| [Vector2::new(3.0, 0.0), Vector2::new(3.0 + d, 0.0)];
+        let dst = [Vector2::new(0.0, 1.0), Vector2::new(0.0, 2.0)];
+        // d² / 2 = 1e-24 ≤ 2e-24: refused
+        let e = fit_rigid_2d(&pair(2e-24f64.sqrt()), &dst).unwrap_err();
+        assert!(e.to_string().contains("coincide"), "{e}");
+        // d² / 2 = 5e-23 and 0.5, both above 2e-24: fitted
+        for d in [1e-11, 1.0] {
+            assert!(fit_rigid_2d(&pair(d), &dst).is_ok(), "d = {d}");
+        }
+    }
+
+    #[test]
     fn rejects_bad_input() {
         let p = points();
         assert!(fit_rigid_2d(&p[..3], &p[..2]).is_err());

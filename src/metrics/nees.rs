@@ -66,6 +66,15 @@ mod tests {
             let p = g * g.transpose() + n * n.transpose() * eps;
             assert!(nees3(&e, &p).is_none(), "eps {eps}");
         }
+        // The rule at its edge, with every step exact in binary: P = L Lᵀ,
+        // L = [[1, 0, 0], [1, 1, 0], [1, 1, √δ]], so Cholesky's last pivot
+        // is L₃₃² = δ beside P₃₃ = 2 + δ; undefined when δ ≤ 3ε(2 + δ),
+        // i.e. δ = 2⁻⁵⁰ (≈ 1 < 1.5 in units of 2⁻⁵⁰), defined at 2⁻⁴⁹ (2 > 1.5)
+        let edge = |delta: f64| Matrix3::new(1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 1.0, 2.0, 2.0 + delta);
+        let e = Vector3::new(1.0, 0.0, 0.0);
+        assert!(nees3(&e, &edge(2f64.powi(-50))).is_none());
+        // L y = e gives y = (1, −1, 0): the NEES is |y|² = 2, exactly
+        assert_eq!(nees3(&e, &edge(2f64.powi(-49))), Some(2.0));
         // a well-conditioned but tiny covariance stays defined
         let p = Matrix3::identity() * 1e-20;
         assert!((nees3(&Vector3::new(1e-10, 0.0, 0.0), &p).unwrap() - 1.0).abs() < 1e-12);
