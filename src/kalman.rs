@@ -150,7 +150,7 @@ mod tests {
             let syy = DMatrix::from_fn(n, n, |i, j| cov(i, j) + if i == j { sy2 } else { 0.0 });
             let sxy = DVector::from_fn(n, |i, _| cov(t, i));
             let y = DVector::from_column_slice(&ys[..n]);
-            let chol = syy.clone().cholesky().unwrap();
+            let chol = syy.cholesky().unwrap();
             let mean = sxy.dot(&chol.solve(&y));
             let v = var(t) - sxy.dot(&chol.solve(&sxy));
             assert!((kf.means[t] - mean).abs() < 1e-12, "mean {t}");
@@ -170,19 +170,25 @@ mod tests {
 
     #[test]
     fn each_noise_and_the_coefficient_are_checked() {
-        for (field, bad) in [
-            ("sigma_x", f64::NAN),
-            ("sigma_y", -1.0),
-            ("sigma0", f64::INFINITY),
-            ("a", f64::NAN),
+        let d = LinearGaussian::default();
+        for (field, m) in [
+            (
+                "sigma_x",
+                LinearGaussian {
+                    sigma_x: f64::NAN,
+                    ..d
+                },
+            ),
+            ("sigma_y", LinearGaussian { sigma_y: -1.0, ..d }),
+            (
+                "sigma0",
+                LinearGaussian {
+                    sigma0: f64::INFINITY,
+                    ..d
+                },
+            ),
+            ("a", LinearGaussian { a: f64::NAN, ..d }),
         ] {
-            let mut m = LinearGaussian::default();
-            match field {
-                "sigma_x" => m.sigma_x = bad,
-                "sigma_y" => m.sigma_y = bad,
-                "sigma0" => m.sigma0 = bad,
-                _ => m.a = bad,
-            }
             let e = kalman_filter(&m, &[1.0]).unwrap_err();
             assert!(
                 e.to_string().contains(&format!("`{field}`")),

@@ -69,7 +69,7 @@ mod tests {
         // The rule at its edge, with every step exact in binary: P = L Lᵀ,
         // L = [[1, 0, 0], [1, 1, 0], [1, 1, √δ]], so Cholesky's last pivot
         // is L₃₃² = δ beside P₃₃ = 2 + δ; undefined when δ ≤ 3ε(2 + δ),
-        // i.e. δ = 2⁻⁵⁰ (≈ 1 < 1.5 in units of 2⁻⁵⁰), defined at 2⁻⁴⁹ (2 > 1.5)
+        // i.e. at δ = 2⁻⁵⁰ (1 against 1.5 in units of 2⁻⁵⁰); defined at 2⁻⁴⁹ (2 against 1.5)
         let edge = |delta: f64| Matrix3::new(1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 1.0, 2.0, 2.0 + delta);
         let e = Vector3::new(1.0, 0.0, 0.0);
         assert!(nees3(&e, &edge(2f64.powi(-50))).is_none());
