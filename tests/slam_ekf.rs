@@ -236,6 +236,242 @@ fn batch_update_is_the_kalman_formula() {
     assert!(ekf.update(&[(5, Vector2::new(1.0, 0.0))]).is_err());
 }
 
+/// The gate of `observe_nearest` is on the normalised innovation squared
+/// `νᵀ S⁻¹ ν`, with `S = H P Hᵀ + R` written out densely over the whole
+/// state (pose–landmark correlations included): in each of four directions
+/// of the measurement space, a measurement at 0.97 of the gate is
+/// associated and one at 1.03 of it is ignored (it is below the
+/// new-landmark threshold).
+#[test]
+fn nearest_neighbour_gates_on_the_dense_innovation_covariance() {
+    let mut ekf = hand_made_filter();
+    ekf.augment(0, &Vector2::new(8.0, 0.9)).unwrap();
+    ekf.augment(1, &Vector2::new(40.0, -2.0)).unwrap();
+    ekf.predict(
+        &Bicycle::new(4.0).unwrap(),
+        &Control { v: 2.0, g: 0.1 },
+        0.5,
+    );
+    let (pose, lm) = (ekf.pose(), ekf.landmark(0).unwrap());
+    let (dx, dy) = (lm.x - pose.x, lm.y - pose.y);
+    let q = dx * dx + dy * dy;
+    let d = q.sqrt();
+    let mut h = DMatrix::zeros(2, ekf.dim());
+    for (j, v) in [(0, -dx / d), (1, -dy / d), (3, dx / d), (4, dy / d)] {
+        h[(0, j)] = v;
+    }
+    for (j, v) in [
+        (0, dy / q),
+        (1, -dx / q),
+        (2, -1.0),
+        (3, -dy / q),
+        (4, dx / q),
+    ] {
+        h[(1, j)] = v;
+    }
+    let mut rr = DMatrix::zeros(2, 2);
+    rr.copy_from(&r());
+    let s = &h * dm(ekf.covariance()) * h.transpose() + rr;
+    let s_inv = s.clone().try_inverse().unwrap();
+    let zhat = Vector2::new(d, metapf::num::wrap_angle(dy.atan2(dx) - pose.z));
+    // The filter's own NIS and normalised distance are the dense ones.
+    let z = zhat + Vector2::new(0.3, -0.02);
+    let nu = DVector::from_column_slice((z - zhat).as_slice());
+    let nis = (nu.transpose() * &s_inv * &nu)[0];
+    let (got_nis, got_nd) = ekf.normalised_innovation(0, &z).unwrap();
+    assert!((got_nis - nis).abs() < 1e-9 * nis, "{got_nis} vs {nis}");
+    let nd = nis + s.determinant().ln();
+    assert!((got_nd - nd).abs() < 1e-9 * nd.abs(), "{got_nd} vs {nd}");
+    assert_eq!(ekf.normalised_innovation(7, &z), None, "no landmark 7");
+    let gate = 9.21;
+    for u in [(1.0, 0.0), (0.0, 1.0), (1.0, 0.2), (1.0, -0.2)] {
+        let u = DVector::from_vec(vec![u.0, u.1]);
+        let quad = (u.transpose() * &s_inv * &u)[0];
+        for (share, matched) in [(0.97, 1.0), (1.03, 0.0)] {
+            let t = (share * gate / quad).sqrt();
+            let z = Measurement {
+                range: zhat.x + t * u[0],
+                bearing: zhat.y + t * u[1],
+                id: None,
+            };
+            let n = ekf
+                .clone()
+                .observe_nearest(&[z], gate, 50.0, UpdateMode::Batch)
+                .unwrap();
+            assert_eq!(
+                (n.matched, n.new, n.rejected),
+                (matched, 0.0, 1.0 - matched),
+                "direction {u:?} at {share} of the gate"
+            );
+        }
+    }
+}
+
+/// The thresholds of `observe_nearest` are strict, at the filter's own NIS
+/// to the bit: a measurement whose NIS equals the gate is not associated
+/// (the next float above it is), and one whose smallest NIS equals the
+/// new-landmark threshold is ignored, not a new landmark.
+#[test]
+fn nearest_neighbour_thresholds_are_strict() {
+    let mut ekf = hand_made_filter();
+    ekf.augment(0, &Vector2::new(8.0, 0.9)).unwrap();
+    let z = Vector2::new(8.2, 0.93);
+    let (nis, _) = ekf.normalised_innovation(0, &z).unwrap();
+    let m = [Measurement {
+        range: z.x,
+        bearing: z.y,
+        id: None,
+    }];
+    let counts = |gate: f64, new: f64| {
+        let n = ekf
+            .clone()
+            .observe_nearest(&m, gate, new, UpdateMode::Batch)
+            .unwrap();
+        (n.matched, n.new, n.rejected)
+    };
+    assert_eq!(counts(nis, 1e6), (0.0, 0.0, 1.0), "NIS at the gate");
+    assert_eq!(counts(nis.next_up(), 1e6), (1.0, 0.0, 0.0), "just inside");
+    assert_eq!(
+        counts(0.1, nis),
+        (0.0, 0.0, 1.0),
+        "NIS at the new-landmark threshold"
+    );
+    assert_eq!(counts(0.1, nis.next_down()), (0.0, 1.0, 0.0), "just beyond");
+}
+
+/// Of two candidates inside the gate, `observe_nearest` takes the one with
+/// the smaller normalised distance `nis + ln det S`, not the smaller NIS;
+/// between two equal ones, the first in the map. Each outcome is the
+/// update with that landmark, to the bit.
+#[test]
+fn nearest_neighbour_ranks_by_normalised_distance_and_ties_go_to_the_first() {
+    let m = |z: Vector2<f64>| Measurement {
+        range: z.x,
+        bearing: z.y,
+        id: None,
+    };
+    let update = |ekf: &Ekf, id: usize, z: Vector2<f64>| {
+        let mut e = ekf.clone();
+        e.update(&[(id, z)]).unwrap();
+        e.state().to_vec()
+    };
+    // Landmark 0 is seen five times, landmark 1 once, 0.3 m further on the
+    // same bearing: 1's S is the larger, so a measurement between them can be
+    // nearer 1 in NIS but nearer 0 in normalised distance.
+    let mut ekf = hand_made_filter();
+    let z0 = Vector2::new(8.0, 0.3);
+    ekf.augment(0, &z0).unwrap();
+    for _ in 0..5 {
+        ekf.update(&[(0, z0)]).unwrap();
+    }
+    ekf.augment(1, &Vector2::new(8.3, 0.3)).unwrap();
+    let z = (0..=300)
+        .map(|k| Vector2::new(8.0 + 0.3 * k as f64 / 300.0, 0.3))
+        .find(|z| {
+            let (n0, d0) = ekf.normalised_innovation(0, z).unwrap();
+            let (n1, d1) = ekf.normalised_innovation(1, z).unwrap();
+            n1 < n0 && d0 < d1 && n0 < 9.21
+        })
+        .expect("a measurement nearer 1 in NIS and nearer 0 in distance");
+    let mut e = ekf.clone();
+    e.observe_nearest(&[m(z)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!(e.state(), &update(&ekf, 0, z)[..], "associated with 0");
+    assert_ne!(update(&ekf, 0, z), update(&ekf, 1, z));
+
+    // Two landmarks from the same measurement at the same pose are equal to
+    // the bit: the first one takes the measurement.
+    let mut ekf = hand_made_filter();
+    ekf.augment(0, &z0).unwrap();
+    ekf.augment(1, &z0).unwrap();
+    let z = z0 + Vector2::new(0.05, 0.001);
+    assert_eq!(
+        ekf.normalised_innovation(0, &z),
+        ekf.normalised_innovation(1, &z)
+    );
+    let mut e = ekf.clone();
+    e.observe_nearest(&[m(z)], 9.21, 50.0, UpdateMode::Batch)
+        .unwrap();
+    assert_eq!(e.state(), &update(&ekf, 0, z)[..], "the tie goes to 0");
+    assert_ne!(update(&ekf, 0, z), update(&ekf, 1, z));
+}
+
+/// A measurement noise that is not symmetric positive definite is refused,
+/// with the field named.
+#[test]
+fn a_measurement_noise_that_is_not_positive_definite_is_refused() {
+    let pv = Matrix3::identity() * 0.01;
+    let q = Matrix2::identity() * 0.01;
+    for bad in [
+        Matrix2::zeros(),
+        Matrix2::new(0.01, 0.0, 0.0, -1e-4),
+        Matrix2::new(0.01, 0.005, 0.0, 1e-4),
+    ] {
+        let err = Ekf::new(Pose::zeros(), pv, q, bad).unwrap_err().to_string();
+        assert!(err.contains("measurement noise R"), "{err}");
+    }
+    assert!(Ekf::new(Pose::zeros(), pv, q, r()).is_ok());
+}
+
+/// `run_ekf_associating` over a part of the built-in loop: with known
+/// association its landmarks are indexed by the true map (unseen ones
+/// `None`) and every measurement of a seen id is matched; with unknown
+/// association they are the filter's own, every one created; and a run
+/// shorter than one checkpoint interval is not checked for definiteness
+/// (one scan before any motion leaves the pose block of `P` zero).
+#[test]
+fn run_ekf_associating_indexes_and_counts_its_landmarks() {
+    use metapf::slam::association::Association;
+    use metapf::slam::estimators::ekf::run_ekf_associating;
+    let log = truncate(
+        simulate(&Map::builtin(), &SimConfig::paper(), 5).unwrap(),
+        300,
+    );
+    let opts = EkfOptions::default();
+    let known = run_ekf_associating(&log, &opts, &Association::Known).unwrap();
+    let map = log.landmarks.as_ref().unwrap().len();
+    let seen = known.landmarks.iter().flatten().count();
+    assert_eq!(known.landmarks.len(), map);
+    assert!(seen > 0 && seen < map, "{seen} of {map} seen");
+    let measurements: usize = log
+        .events
+        .iter()
+        .map(|e| match e {
+            Event::Observe { z } => z.len(),
+            Event::Control { .. } => 0,
+        })
+        .sum();
+    let c = known.association;
+    assert_eq!(
+        (c.measurements, c.new, c.matched, c.rejected),
+        (
+            measurements as f64,
+            seen as f64,
+            (measurements - seen) as f64,
+            0.0
+        )
+    );
+    let unknown = run_ekf_associating(&log, &opts, &Association::unknown()).unwrap();
+    let created = unknown.association.new as usize;
+    assert!(created > 0);
+    assert_eq!(unknown.landmarks.len(), created);
+    assert!(unknown.landmarks.iter().all(Option::is_some));
+
+    let first = log
+        .events
+        .iter()
+        .position(|e| matches!(e, Event::Observe { .. }))
+        .unwrap();
+    let short = SlamLog {
+        events: vec![log.events[first].clone()],
+        truth: Vec::new(),
+        ..log.clone()
+    };
+    for association in [Association::Known, Association::unknown()] {
+        run_ekf_associating(&short, &opts, &association).unwrap();
+    }
+}
+
 #[test]
 fn bad_logs_give_clear_errors() {
     let log = truncate(

@@ -82,7 +82,8 @@ pub struct Ekf {
 impl Ekf {
     /// A filter at `pose` with pose covariance `pose_cov`, no landmarks,
     /// control noise `q` and measurement noise `r`. Errors on non-finite
-    /// input or a non-symmetric covariance.
+    /// input, a non-symmetric covariance or an `r` that is not symmetric
+    /// positive definite.
     pub fn new(
         pose: Pose,
         pose_cov: Matrix3<f64>,
@@ -103,6 +104,13 @@ impl Ekf {
         }
         if (pose_cov - pose_cov.transpose()).abs().max() > 1e-12 * (1.0 + pose_cov.abs().max()) {
             return Err(Error::input("EKF initial pose covariance", "not symmetric"));
+        }
+        if (r - r.transpose()).abs().max() > 1e-12 * (1.0 + r.abs().max()) || r.cholesky().is_none()
+        {
+            return Err(Error::input(
+                "EKF measurement noise R",
+                format!("{r:?} is not symmetric positive definite"),
+            ));
         }
         let mut p = Mat::zeros(3, 3);
         for i in 0..3 {
@@ -371,10 +379,18 @@ impl Ekf {
         self.update_with(&again, mode)
     }
 
-    /// The normalised innovation squared `νᵀ S⁻¹ ν` of measurement `z`
-    /// against the landmark in slot `s`, and the normalised distance
-    /// `nis + ln det S`, with `S = H P Hᵀ + R` from the pose and landmark
-    /// blocks of `P`; `None` when `S` is not invertible.
+    /// The normalised innovation squared `νᵀ S⁻¹ ν` of measurement
+    /// `z = (range, bearing)` against landmark `id`, and the normalised
+    /// distance `nis + ln det S` that [`Ekf::observe_nearest`] ranks
+    /// candidates by, with `S = H P Hᵀ + R`; `None` when the landmark is
+    /// not in the map or `S` is not invertible. The NIS is the filter's
+    /// consistency check on a measurement: χ²₂ when the filter is right.
+    pub fn normalised_innovation(&self, id: usize, z: &Vector2<f64>) -> Option<(f64, f64)> {
+        self.association_distance(z, *self.slot.get(&id)?)
+    }
+
+    /// [`Ekf::normalised_innovation`] against the landmark in slot `s`,
+    /// from the pose and landmark blocks of `P`.
     fn association_distance(&self, z: &Vector2<f64>, s: usize) -> Option<(f64, f64)> {
         let pose = self.pose();
         let c = 3 + 2 * s;
