@@ -5,7 +5,8 @@
 mod slam_common;
 
 use metapf::Result;
-use metapf::optim::algorithms::de::strategy::Rand1;
+use metapf::optim::Engine;
+use metapf::optim::algorithms::de::strategy::{Best1Ldif, DifferenceRanking, Rand1};
 use metapf::optim::algorithms::de::{DeConfig, DeEngine, MdeConfig, StrategyEntry, StrategyPlan};
 use metapf::optim::engine::search;
 use metapf::optim::presets::{de_fastslam, mde_fastslam2};
@@ -153,7 +154,28 @@ fn the_engine_counts_skipped_generations_as_run() {
     // DE collapses onto the representable point nearest the minimum: the
     // population becomes bitwise one genome; population, usage, trace and
     // counts must match
-    let entries = [StrategyEntry::new(Rand1 {}, 0.4, 0.8)];
+    // rand/1, and best/1 with the literal LDIF ranking, which spends two
+    // more evaluations a target (the skipped generations must count them)
+    // (8 and 8 · 3 evaluations a generation)
+    for (entry, per) in [
+        (StrategyEntry::new(Rand1 {}, 0.4, 0.8), 8),
+        (
+            StrategyEntry::new(
+                Best1Ldif {
+                    ranking: DifferenceRanking::Literal,
+                },
+                0.4,
+                0.8,
+            ),
+            24,
+        ),
+    ] {
+        engine_counts_skipped_generations_as_run(entry, per);
+    }
+}
+
+fn engine_counts_skipped_generations_as_run(entry: StrategyEntry, per: usize) {
+    let entries = [entry];
     let limits = Limits {
         g_max: 3000,
         max_evaluations: Some(20_000),
@@ -188,6 +210,60 @@ fn the_engine_counts_skipped_generations_as_run() {
         (b.3.generations, b.3.evaluations)
     );
     // the evaluation budget stops both at the same generation
-    assert_eq!(b.3.generations, 20_000 / 8);
+    let de = DeEngine::new(entries.to_vec(), 8, StrategyPlan::Fixed(0)).unwrap();
+    assert_eq!(de.evaluations_per_generation(8), per);
+    assert_eq!(
+        b.3.generations,
+        20_000 / per,
+        "{per} evaluations a generation"
+    );
     assert!(a.3.skipped > 0 && b.3.skipped == 0);
+}
+
+/// A population that starts as one genome is a fixed point at once, also
+/// when it has fewer rows than genes (NP = 4 < D = 6): the exit skips
+/// every generation, and the result is the one computed without it.
+#[test]
+fn a_population_of_one_genome_exits_at_once_whatever_its_shape() {
+    let entries = [StrategyEntry::new(Rand1 {}, 0.5, 0.9)];
+    let limits = Limits {
+        g_max: 50,
+        max_evaluations: None,
+        early_stop: None,
+    };
+    let go = |exit| {
+        let genome = [0.1, -0.2, 0.3, 0.0, 0.5, -0.4];
+        let genomes = genome.repeat(4);
+        let mut pop =
+            SearchPopulation::from_genomes(genomes, vec![-1.0; 6], vec![1.0; 6], &[false; 6])
+                .unwrap();
+        let mut bowl = |_: usize, x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+        pop.evaluate_all(&mut Evaluator::new(&mut bowl));
+        let de = DeEngine::new(entries.to_vec(), 4, StrategyPlan::Fixed(0))
+            .unwrap()
+            .with_exact_exit(exit);
+        let mut rng = stream(4, &[2]);
+        let r = search(
+            &de,
+            &mut pop,
+            &mut Evaluator::new(&mut bowl),
+            &mut rng,
+            limits,
+            None,
+        )
+        .unwrap();
+        (pop, r.extra, r.stats)
+    };
+    let (a, b) = (go(true), go(false));
+    assert_eq!((&a.0, &a.1), (&b.0, &b.1));
+    assert_eq!(
+        (a.2.generations, a.2.evaluations),
+        (b.2.generations, b.2.evaluations)
+    );
+    assert_eq!(b.2.generations, 50);
+    assert!(
+        a.2.skipped > 0 && b.2.skipped == 0,
+        "{} skipped",
+        a.2.skipped
+    );
 }

@@ -854,3 +854,46 @@ fn a_by_generation_strategy_beside_per_target_ones() {
     }));
     assert!(f.iter().all(|&b| f64::from_bits(b).is_finite()));
 }
+
+/// The by-generation path crosses each mutant with its own target: at
+/// `CR = 0` and `D = 4` every trial differs from its target's row in at
+/// most one gene, eq. 15's `j_rand` (at `D = 1` or `CR = 1`, as above, the
+/// target's row is never read).
+#[test]
+fn a_by_generation_strategy_crosses_with_its_own_target() {
+    for s in builtin() {
+        if s.evaluations_per_mutant() > 0 {
+            continue;
+        }
+        let entry = StrategyEntry {
+            strategy: Box::new(WholeGeneration(s.clone())),
+            f: Param::Fixed(0.5),
+            cr: Param::Fixed(0.0),
+        };
+        let eng = DeEngine::new(vec![entry], 12, StrategyPlan::Fixed(0)).unwrap();
+        let mut rng = stream(9, &[4]);
+        let (lo, hi) = (vec![-2.0; 4], vec![3.0; 4]);
+        let mut pop = SearchPopulation::uniform(&lo, &hi, 12, &[false; 4], &mut rng).unwrap();
+        let mut obj = |_: usize, g: &[f64]| g.iter().map(|v| (v - 0.5).powi(2)).sum::<f64>();
+        pop.evaluate_all(&mut Evaluator::new(&mut obj));
+        let mut st = eng.state(12, 4).unwrap();
+        let mut moved = 0;
+        for _ in 0..5 {
+            let rows = pop.genomes.clone();
+            let mut trials = Vec::new();
+            let mut f = |r: usize, g: &[f64]| {
+                trials.push((r, g.to_vec()));
+                obj(r, g)
+            };
+            eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut f), &mut rng);
+            assert_eq!(trials.len(), 12);
+            for (r, g) in &trials {
+                let x = &rows[r * 4..r * 4 + 4];
+                let differ = g.iter().zip(x).filter(|(a, b)| a != b).count();
+                assert!(differ <= 1, "{}: trial {r} {g:?} vs {x:?}", s.name());
+                moved += differ;
+            }
+        }
+        assert!(moved > 0, "{}: no trial moved", s.name());
+    }
+}

@@ -260,3 +260,139 @@ fn literal_ranking_takes_the_difference_with_the_lower_objective() {
         assert!([da, db].contains(&ldif));
     }
 }
+
+/// `Σ (x_j − 0.3)²` over `[−5, 5]⁴`.
+fn shifted_sphere(x: &[f64]) -> f64 {
+    x.iter().map(|v| (v - 0.3) * (v - 0.3)).sum()
+}
+
+/// A random population of `np` rows over `[−5, 5]⁴`, evaluated.
+fn sphere_population(np: usize, seed: u64) -> SearchPopulation {
+    use rand::RngExt;
+    let mut rng = metapf::rng::stream(seed, &[7]);
+    let genomes = (0..np * 4).map(|_| rng.random_range(-5.0..5.0)).collect();
+    let mut pop =
+        SearchPopulation::from_genomes(genomes, vec![-5.0; 4], vec![5.0; 4], &[false; 4]).unwrap();
+    pop.evaluate_all(&mut Evaluator::new(&mut |_: usize, g: &[f64]| {
+        shifted_sphere(g)
+    }));
+    pop
+}
+
+/// The selection phase's bookkeeping, exactly, on real strategies
+/// (rand/1 and best/1, F = 0.5, CR = 0.9): over a phase of three
+/// generations every target is counted once a generation, in the phase;
+/// the summed improvement of the winning trials telescopes to
+/// `Σ_i (f_i before − f_i after)`; the counter reads 3 and the winner is
+/// chosen at the phase's end; then the winner alone runs, counted after the
+/// phase. The engine hands back its strategy entries as given.
+#[test]
+fn selection_phase_counts_and_improvements_add_up() {
+    let np = 24;
+    let entries = vec![
+        StrategyEntry::new(Rand1 {}, 0.5, 0.9),
+        StrategyEntry::new(Best1 {}, 0.5, 0.9),
+    ];
+    let plan = StrategyPlan::Phase {
+        generations: 3,
+        score: SelectionScore::Improvement,
+    };
+    let eng = DeEngine::new(entries, np, plan).unwrap();
+    let names: Vec<String> = eng.entries().iter().map(|e| e.strategy.name()).collect();
+    assert_eq!(names, ["DE/rand/1", "DE/best/1"]);
+    for seed in 0..3 {
+        let mut pop = sphere_population(np, seed);
+        let before = pop.objectives.clone();
+        let mut st = eng.state(np, 4).unwrap();
+        let mut rng = metapf::rng::stream(seed, &[8]);
+        let mut f = |_: usize, g: &[f64]| shifted_sphere(g);
+        for g in 1..=3 {
+            eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut f), &mut rng);
+            assert_eq!(st.generations(), g);
+        }
+        let u = st.usage().clone();
+        assert_eq!(u.uses_in_phase.iter().sum::<usize>(), 3 * np);
+        assert!(u.uses_in_phase.iter().all(|&n| n > 0), "{u:?}");
+        assert_eq!(u.uses_after, [0, 0]);
+        assert_eq!((u.winner.is_some(), u.selected_at), (true, Some(3)));
+        let gain: f64 = before.iter().zip(&pop.objectives).map(|(a, b)| a - b).sum();
+        let scored: f64 = u.improvement_in_phase.iter().sum();
+        assert!(
+            gain > 0.0 && (gain - scored).abs() <= 1e-12 * gain,
+            "{gain} vs {scored}"
+        );
+        for g in 4..=5 {
+            eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut f), &mut rng);
+            assert_eq!(st.generations(), g);
+        }
+        let after = &st.usage().uses_after;
+        assert_eq!(after[u.winner.unwrap()], 2 * np);
+        assert_eq!(after.iter().sum::<usize>(), 2 * np);
+        assert_eq!(st.usage().uses_in_phase, u.uses_in_phase);
+    }
+}
+
+/// A set of one strategy draws no strategy index: under a uniform plan or
+/// a selection phase it gives the same bits as that strategy fixed.
+#[test]
+fn one_strategy_under_any_plan_is_that_strategy_fixed() {
+    let np = 16;
+    let entry = || vec![StrategyEntry::new(Rand1 {}, 0.7, 0.8)];
+    let run = |plan: StrategyPlan| {
+        let eng = DeEngine::new(entry(), np, plan).unwrap();
+        let mut pop = sphere_population(np, 3);
+        let mut st = eng.state(np, 4).unwrap();
+        let mut rng = metapf::rng::stream(3, &[9]);
+        let mut f = |_: usize, g: &[f64]| shifted_sphere(g);
+        for _ in 0..6 {
+            eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut f), &mut rng);
+        }
+        (pop.genomes, pop.objectives)
+    };
+    let fixed = run(StrategyPlan::Fixed(0));
+    assert_eq!(run(StrategyPlan::Uniform), fixed);
+    let phase = StrategyPlan::Phase {
+        generations: 2,
+        score: SelectionScore::SuccessRate,
+    };
+    assert_eq!(run(phase), fixed);
+}
+
+/// Each LDIF mutant is crossed with its own target: at `CR = 0` every
+/// trial differs from its target's row in at most one gene, eq. 15's
+/// `j_rand`, for each ranking (the literal one evaluates its difference
+/// vectors before the trials).
+#[test]
+fn ldif_trials_cross_with_their_own_target() {
+    let np = 8;
+    for ranking in [
+        DifferenceRanking::PairMean,
+        DifferenceRanking::Leading,
+        DifferenceRanking::Literal,
+    ] {
+        let entries = vec![StrategyEntry::new(Best1Ldif { ranking }, 0.5, 0.0)];
+        let eng = DeEngine::new(entries, np, StrategyPlan::Fixed(0)).unwrap();
+        let mut pop = sphere_population(np, 5);
+        let mut st = eng.state(np, 4).unwrap();
+        let mut rng = metapf::rng::stream(5, &[ranking as u64]);
+        let mut moved = 0;
+        for _ in 0..4 {
+            let rows = pop.genomes.clone();
+            let mut trials = Vec::new();
+            let mut f = |r: usize, g: &[f64]| {
+                trials.push((r, g.to_vec()));
+                shifted_sphere(g)
+            };
+            eng.generation(&mut st, &mut pop, &mut Evaluator::new(&mut f), &mut rng);
+            // the literal ranking evaluates difference vectors first: the
+            // trials are the last np evaluations
+            for (r, g) in &trials[trials.len() - np..] {
+                let x = &rows[r * 4..r * 4 + 4];
+                let differ = g.iter().zip(x).filter(|(a, b)| a != b).count();
+                assert!(differ <= 1, "{ranking:?}: trial {r} {g:?} vs {x:?}");
+                moved += differ;
+            }
+        }
+        assert!(moved > 0, "{ranking:?}: no trial moved");
+    }
+}

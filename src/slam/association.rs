@@ -534,6 +534,183 @@ mod tests {
         q * Matrix2::new(a, 0.0, 0.0, b) * q.transpose()
     }
 
+    /// `Association::unknown()` and an empty `[unknown]` table both take the
+    /// documented defaults.
+    #[test]
+    fn unknown_takes_the_documented_defaults() {
+        let want = Association::Unknown {
+            gate: 9.21,
+            new_landmark: 50.0,
+            min_observations: 2,
+            prune_after: 10,
+            max_misses: 8,
+            sensor_range: None,
+        };
+        assert_eq!(Association::unknown(), want);
+        let parsed: Association = toml::from_str("[unknown]").unwrap();
+        assert_eq!(parsed, want);
+    }
+
+    /// The counts' arithmetic on numbers that tell every field apart: a scan
+    /// adds its five numbers (rejected = offered − matched − new, never
+    /// below 0), `plus` adds field by field, `per_particle` divides each.
+    #[test]
+    fn counts_add_field_by_field() {
+        let mut a = AssociationCounts::default();
+        a.add_scan(10, 4, 3, 2);
+        a.add_scan(7, 5, 1, 6);
+        a.add_scan(2, 2, 1, 0);
+        let want = AssociationCounts {
+            measurements: 19.0,
+            matched: 11.0,
+            new: 5.0,
+            rejected: 4.0,
+            pruned: 8.0,
+        };
+        assert_eq!(a, want);
+        let b = AssociationCounts {
+            measurements: 0.5,
+            matched: 0.25,
+            new: 2.0,
+            rejected: 3.0,
+            pruned: 16.0,
+        };
+        let sum = AssociationCounts {
+            measurements: 19.5,
+            matched: 11.25,
+            new: 7.0,
+            rejected: 7.0,
+            pruned: 24.0,
+        };
+        assert_eq!(a.plus(&b), sum);
+        assert_eq!(b.plus(&a), sum);
+        let quarter = AssociationCounts {
+            measurements: 4.875,
+            matched: 2.8125,
+            new: 1.75,
+            rejected: 1.75,
+            pruned: 6.0,
+        };
+        assert_eq!(sum.per_particle(4), quarter);
+        assert_eq!(sum.per_particle(0), sum, "no particles: divided by 1");
+    }
+
+    /// `distinct_keys` is false exactly when a landmark key repeats, wherever
+    /// the two stand.
+    #[test]
+    fn distinct_keys_finds_a_repeated_key_anywhere() {
+        let with = |keys: &[usize]| Associated {
+            matched: keys.iter().copied().enumerate().collect(),
+            ..Associated::default()
+        };
+        assert!(with(&[]).distinct_keys());
+        assert!(with(&[4]).distinct_keys());
+        assert!(with(&[4, 7, 1]).distinct_keys());
+        assert!(!with(&[4, 4]).distinct_keys());
+        assert!(!with(&[4, 7, 1, 7]).distinct_keys());
+        assert!(!with(&[3, 7, 1, 3]).distinct_keys());
+    }
+
+    /// `pd2` against hand-made matrices on each side of each condition:
+    /// zero or negative leading entry, zero or negative determinant, and
+    /// off-diagonals that matter.
+    #[test]
+    fn pd2_is_positive_definiteness_by_the_leading_minors() {
+        let m = |a: f64, b: f64, d: f64| Matrix2::new(a, b, b, d);
+        for (x, want) in [
+            (m(1.0, 0.0, 1.0), true),
+            (m(2.0, 0.0, 1e-300), true),
+            (m(1.0, 0.9, 1.0), true),
+            (m(0.0, 0.0, 1.0), false),
+            (m(-1.0, 0.0, -1.0), false),
+            (m(1.0, 1.0, 1.0), false),
+            (m(1.0, 2.0, 1.0), false),
+            (m(1.0, 0.5, 0.1), false),
+        ] {
+            assert_eq!(pd2(&x), want, "{x:?}");
+        }
+    }
+
+    /// Each bound of `validate`, on both sides, with the field named.
+    #[test]
+    fn validate_checks_each_field_at_its_bound() {
+        let with = |gate: f64, new_landmark: f64, sensor_range: Option<f64>| {
+            let Association::Unknown {
+                min_observations,
+                prune_after,
+                max_misses,
+                ..
+            } = Association::unknown()
+            else {
+                unreachable!()
+            };
+            Association::Unknown {
+                gate,
+                new_landmark,
+                min_observations,
+                prune_after,
+                max_misses,
+                sensor_range,
+            }
+            .validate()
+        };
+        let field = |r: Result<()>| match r {
+            Err(Error::InvalidConfig { field, .. }) => field,
+            other => panic!("not a config error: {other:?}"),
+        };
+        assert!(Association::Known.validate().is_ok());
+        assert!(with(1e-300, 1e-300, Some(1e-300)).is_ok());
+        for gate in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(field(with(gate, 50.0, None)), "association.gate", "{gate}");
+        }
+        assert!(with(9.0, 9.0, None).is_ok(), "new_landmark may equal gate");
+        for new in [9.0f64.next_down(), f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                field(with(9.0, new, None)),
+                "association.new_landmark",
+                "{new}"
+            );
+        }
+        for r in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                field(with(9.0, 50.0, Some(r))),
+                "association.sensor_range",
+                "{r}"
+            );
+        }
+    }
+
+    /// A random pose Gaussian, sensor noise (with a correlation between
+    /// range and bearing, or without) and landmark near the pose.
+    fn random_case(
+        rng: &mut crate::rng::Rng,
+        correlated: bool,
+    ) -> (Pose, Matrix3<f64>, Matrix2<f64>, Landmark) {
+        let xv = Pose::new(
+            rng.random_range(-5.0..5.0),
+            rng.random_range(-5.0..5.0),
+            rng.random_range(-3.1..3.1),
+        );
+        let a = Matrix3::<f64>::from_fn(|_, _| rng.random_range(-0.2..0.2));
+        let (sr, sb) = (rng.random_range(0.05..1.0), rng.random_range(0.005..0.05));
+        let c = if correlated {
+            rng.random_range(-0.9..0.9) * sr * sb
+        } else {
+            0.0
+        };
+        let lm = Landmark::new(
+            Vector2::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0)),
+            spd2(rng, 1e-4, 4.0),
+            0,
+        );
+        (
+            xv,
+            a * a.transpose(),
+            Matrix2::new(sr * sr, c, c, sb * sb),
+            lm,
+        )
+    }
+
     /// The pre-test never skips a landmark that some measurement could
     /// reach: whenever `surely_beyond` says so, every exact Mahalanobis² is
     /// above the threshold. Measurements are drawn near the landmark as well
@@ -543,21 +720,7 @@ mod tests {
         let mut rng = stream(11, &[0]);
         let (mut skipped, mut kept) = (0, 0);
         for _ in 0..20_000 {
-            let xv = Pose::new(
-                rng.random_range(-5.0..5.0),
-                rng.random_range(-5.0..5.0),
-                rng.random_range(-3.1..3.1),
-            );
-            let a = nalgebra::Matrix3::<f64>::from_fn(|_, _| rng.random_range(-0.2..0.2));
-            let pv = a * a.transpose();
-            let (sr, sb) = (rng.random_range(0.05..1.0), rng.random_range(0.005..0.05));
-            let c = rng.random_range(-0.9..0.9) * sr * sb;
-            let r = Matrix2::new(sr * sr, c, c, sb * sb);
-            let lm = Landmark::new(
-                Vector2::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0)),
-                spd2(&mut rng, 1e-4, 4.0),
-                0,
-            );
+            let (xv, pv, r, lm) = random_case(&mut rng, true);
             let zl = observe(&xv, &lm.mean);
             let count = rng.random_range(1..=3);
             let z: Vec<_> = (0..count)
@@ -590,6 +753,103 @@ mod tests {
             skipped > 2_000 && kept > 2_000,
             "{skipped} skipped, {kept} kept"
         );
+    }
+
+    /// The pre-test is also tight where it can be: whenever, for every
+    /// measurement, the range part `ν_r² / S_rr` or (for a bearing error
+    /// under 2 rad) the bearing part `ν_b² / S_bb` of the exact `S` exceeds
+    /// twice the threshold, `surely_beyond` skips the landmark (for
+    /// `|x| < 2`, `1 − cos x ≥ x² / 2 · (1 − x² / 12) > x² / 6`, so its cosine
+    /// test holds once `ν_b² ≥ 2 k S_bb`). Half of the measurements are at
+    /// about the landmark's range, so the bearing part is what decides. A
+    /// landmark whose covariance is not positive definite is never skipped:
+    /// the bounds assume it is. And a case at a tight bearing, sound.
+    #[test]
+    fn surely_beyond_skips_what_its_bounds_put_clearly_beyond() {
+        let mut rng = stream(12, &[0]);
+        let (mut clear, mut by_bearing) = (0, 0);
+        for _ in 0..20_000 {
+            let (xv, pv, r, lm) = random_case(&mut rng, false);
+            let zl = observe(&xv, &lm.mean);
+            let (hv, hf) = observe_jacobians(&xv, &lm.mean);
+            let s = hf * lm.cov * hf.transpose() + hv * pv * hv.transpose() + r;
+            let z: Vec<_> = (0..rng.random_range(1..=3))
+                .map(|_| {
+                    let b = zl[1] + rng.random_range(-1.5..1.5);
+                    if rng.random_bool(0.5) {
+                        measurement(zl[0] * (1.0 + rng.random_range(-1e-3..1e-3)), b)
+                    } else {
+                        measurement(zl[0] + rng.random_range(-10.0..10.0), b)
+                    }
+                })
+                .filter(|m| m.range > 0.0)
+                .collect();
+            if z.is_empty() {
+                continue;
+            }
+            let dirs: Vec<_> = z
+                .iter()
+                .map(|m| Vector2::new((xv.z + m.bearing).cos(), (xv.z + m.bearing).sin()))
+                .collect();
+            let k = rng.random_range(1.0..60.0) * (1.0 + MARGIN);
+            let parts = |m: &Measurement| {
+                let nu = innovation(&m.z(), &zl);
+                let b = if nu[1].abs() < 2.0 {
+                    nu[1] * nu[1] / s[(1, 1)]
+                } else {
+                    0.0
+                };
+                (nu[0] * nu[0] / s[(0, 0)], b)
+            };
+            if z.iter().all(|m| {
+                let (r, b) = parts(m);
+                r.max(b) > 2.0 * k
+            }) {
+                clear += 1;
+                by_bearing += z.iter().all(|m| parts(m).0 <= k) as usize;
+                assert!(
+                    surely_beyond(&z, &dirs, &lm, &xv, &pv, &r, k),
+                    "not skipped: {:?}",
+                    z.iter().map(parts).collect::<Vec<_>>()
+                );
+            }
+        }
+        assert!(
+            clear > 2_000 && by_bearing > 500,
+            "{clear} clear, {by_bearing} by bearing"
+        );
+
+        // Sound at a tight bearing: S_bb ≈ 1e-6 rad², a measurement at the
+        // landmark's range whose bearing error puts it at 0.9999 of the
+        // threshold is not skipped (the margin on the cosine, 1e-6, is of
+        // the order of 1 − cos of that error).
+        let xv = Pose::new(0.0, 0.0, 0.0);
+        let (pv, r) = (Matrix3::zeros(), Matrix2::new(0.01, 0.0, 0.0, 1e-6));
+        let lm = Landmark::new(Vector2::new(40.0, 0.0), Matrix2::identity() * 1e-8, 0);
+        let (hv, hf) = observe_jacobians(&xv, &lm.mean);
+        let s = hf * lm.cov * hf.transpose() + hv * pv * hv.transpose() + r;
+        let b = (9.0 * 0.9999 * s[(1, 1)]).sqrt();
+        let z = [measurement(40.0, b)];
+        let dirs = [Vector2::new(b.cos(), b.sin())];
+        let d2 = mahalanobis2(&z[0], &lm, &xv, &pv, &r).unwrap();
+        assert!(d2 < 9.0, "{d2}");
+        assert!(!surely_beyond(
+            &z,
+            &dirs,
+            &lm,
+            &xv,
+            &pv,
+            &r,
+            9.0 * (1.0 + MARGIN)
+        ));
+
+        let r = Matrix2::new(0.01, 0.0, 0.0, 1e-4);
+        let z = [measurement(5.0, 3.0)];
+        let dirs = [Vector2::new(3f64.cos(), 3f64.sin())];
+        for cov in [-Matrix2::identity(), Matrix2::new(1.0, 2.0, 2.0, 1.0)] {
+            let lm = Landmark::new(Vector2::new(5.0, 0.0), cov, 0);
+            assert!(!surely_beyond(&z, &dirs, &lm, &xv, &pv, &r, 9.0), "{cov:?}");
+        }
     }
 
     /// The group test never drops a landmark in reach: on random maps
@@ -671,6 +931,210 @@ mod tests {
         }
         assert!(in_reach > 100, "{in_reach} landmarks in reach");
         assert!(visited * 5 < total, "visited {visited} of {total}");
+    }
+
+    /// Whether a group holding only the landmark `(at, cov)` is visited by
+    /// `for_each_within` with the group test for `z` from the origin at
+    /// gate 9, and the landmark's Mahalanobis² to `z[0]`.
+    fn group_kept(
+        at: Vector2<f64>,
+        cov: Matrix2<f64>,
+        pv: &Matrix3<f64>,
+        r: &Matrix2<f64>,
+        z: &[Measurement],
+        use_bound: bool,
+    ) -> (bool, Option<f64>) {
+        use crate::slam::maps::store::TreeStore;
+        let mut map = TreeStore::default();
+        map.insert(0, Landmark::new(at, cov, 0));
+        // A second leaf far away, so that the first one is an inner node's
+        // child with a bound of its own (a tree of one leaf is visited
+        // without a test).
+        let far = Landmark::new(Vector2::new(-1e3, -1e3), Matrix2::identity(), 0);
+        map.insert(1 << 16, far);
+        let xv = Pose::new(0.0, 0.0, 0.0);
+        let d2 = mahalanobis2(&z[0], map.get(0).unwrap(), &xv, pv, r);
+        let keep = reach_test(z, &xv, pv, r, 9.0 * (1.0 + MARGIN), use_bound);
+        let mut seen = Vec::new();
+        map.for_each_within(keep, |k, _| seen.push(k));
+        (seen.contains(&0), d2)
+    }
+
+    /// The group test at the edge of its reach, where the random maps above
+    /// seldom go. Kept: a landmark 10 m beyond the farthest measurement,
+    /// within the gate through its own and the pose's covariance; and
+    /// landmarks √90 (1 − 10⁻⁷) m beyond on the x axis, at 1 − 2·10⁻⁷ of the
+    /// gate (the bound's rounding margin is on the safe side), and 11.2 m on
+    /// the y axis, at Mahalanobis² 8.96 against a gate of 9, with every variance
+    /// along the line of sight, where the bound `√(k (spread + tr Pv_xy +
+    /// R_rr))` is exact. Dropped: a landmark 90 m out, unless a premise of
+    /// the bound fails (the caller's, a covariance not exactly symmetric, a
+    /// range not finite), when every group is kept.
+    #[test]
+    fn group_test_keeps_what_is_in_reach_at_the_edge() {
+        let z = [measurement(10.0, 0.0)];
+        let pv = Matrix3::from_diagonal(&nalgebra::Vector3::new(4.0, 4.0, 0.01));
+        let r = Matrix2::new(0.01, 0.0, 0.0, 1e-4);
+        let at = |x: f64, y: f64| Vector2::new(x, y);
+        let (k, d2) = group_kept(at(20.0, 0.0), Matrix2::identity() * 9.0, &pv, &r, &z, true);
+        assert!(k && (d2.unwrap() - 100.0 / 13.01).abs() < 1e-9, "{d2:?}");
+
+        let r1 = Matrix2::new(1.0, 0.0, 0.0, 1e-4);
+        let cov_x = Matrix2::new(9.0, 0.0, 0.0, 1e-9);
+        let edge = 90f64.sqrt() * (1.0 - 1e-7);
+        let (k, d2) = group_kept(
+            at(10.0 + edge, 0.0),
+            cov_x,
+            &Matrix3::zeros(),
+            &r1,
+            &z,
+            true,
+        );
+        assert!(
+            k && (d2.unwrap() - edge * edge / 10.0).abs() < 1e-9,
+            "{d2:?}"
+        );
+        // S_rr = 9 + 4 + 1, Pv_yy the part of the pose's that counts
+        let pv_y = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.0, 4.0, 0.0));
+        let cov_y = Matrix2::new(1e-9, 0.0, 0.0, 9.0);
+        let z_y = [measurement(10.0, FRAC_PI_2)];
+        let (k, d2) = group_kept(at(0.0, 21.2), cov_y, &pv_y, &r1, &z_y, true);
+        assert!(
+            k && (d2.unwrap() - 11.2f64.powi(2) / 14.0).abs() < 1e-9,
+            "{d2:?}"
+        );
+
+        let (far, cov) = (at(100.0, 0.0), Matrix2::identity());
+        assert!(!group_kept(far, cov, &pv, &r, &z, true).0, "far: dropped");
+        assert!(
+            group_kept(far, cov, &pv, &r, &z, false).0,
+            "no bound asked for"
+        );
+        let mut pv_asym = pv;
+        pv_asym[(0, 2)] = 1e-3;
+        assert!(
+            group_kept(far, cov, &pv_asym, &r, &z, true).0,
+            "Pv not symmetric"
+        );
+        let r_asym = Matrix2::new(0.01, 1e-5, 0.0, 1e-4);
+        assert!(
+            group_kept(far, cov, &pv, &r_asym, &z, true).0,
+            "R not symmetric"
+        );
+        let z_nan = [measurement(10.0, 0.0), measurement(f64::NAN, 0.0)];
+        assert!(
+            group_kept(far, cov, &pv, &r, &z_nan, true).0,
+            "a range not finite"
+        );
+    }
+
+    /// `associate_nearest` at its edges, through a tree whose groups are
+    /// tested: a measurement at 1 − 10⁻⁷ of the gate is matched (the
+    /// pre-tests' rounding margin is on the safe side); one whose smallest
+    /// Mahalanobis² equals `new_landmark` to the bit is ignored, not new, and
+    /// one at the gate to the bit is not matched;
+    /// and with a pose covariance that is not positive definite (a premise
+    /// of the bounds) the bounds are not used, so a landmark they would put
+    /// out of reach is still matched.
+    #[test]
+    fn associate_nearest_at_its_edges() {
+        use crate::slam::maps::store::TreeStore;
+        let map = |at: f64, cov: Matrix2<f64>| {
+            let mut map = TreeStore::default();
+            map.insert(0, Landmark::new(Vector2::new(at, 0.0), cov, 0));
+            let far = Landmark::new(Vector2::new(-1e3, -1e3), Matrix2::identity(), 0);
+            map.insert(1 << 16, far);
+            map
+        };
+        let xv = Pose::new(0.0, 0.0, 0.0);
+        let r = Matrix2::new(1.0, 0.0, 0.0, 1e-2);
+        let mut out = Associated::default();
+        // S_rr = 1 + 1: the range error at 1 − 1e-7 of the gate 9.21
+        let m = map(20.0, Matrix2::identity());
+        let dr = (2.0 * 9.21 * (1.0 - 1e-7f64)).sqrt();
+        let z = [measurement(20.0 - dr, 0.0)];
+        let pv0 = Matrix3::zeros();
+        associate_nearest(&z, &m, &xv, &pv0, &r, 9.21, 50.0, &mut out);
+        assert_eq!(out.matched, [(0, 0)]);
+        // beyond the gate, at new_landmark exactly: ignored; just below: new
+        let z = [measurement(14.0, 0.0)];
+        let d2 = mahalanobis2(&z[0], m.get(0).unwrap(), &xv, &pv0, &r).unwrap();
+        assert!(d2 > 9.21, "{d2}");
+        associate_nearest(&z, &m, &xv, &pv0, &r, 9.21, d2, &mut out);
+        assert!(out.matched.is_empty() && out.new.is_empty(), "{out:?}");
+        associate_nearest(&z, &m, &xv, &pv0, &r, d2, 50.0, &mut out);
+        assert!(out.matched.is_empty(), "at the gate: not matched");
+        associate_nearest(&z, &m, &xv, &pv0, &r, d2.next_up(), 50.0, &mut out);
+        assert_eq!(out.matched, [(0, 0)], "just inside the gate");
+        associate_nearest(&z, &m, &xv, &pv0, &r, 9.21, d2.next_down(), &mut out);
+        assert_eq!(out.new, [0]);
+        // Pv = diag(−0.5, −0.5, 0): S_rr = 2 − 0.5 + 1 = 2.5, so a landmark
+        // 4.5 m beyond the measurement is in the gate (8.1); the group bound
+        // with tr Pv_xy = −1 would reach 10 + √(9.21 · 2) = 14.29 m only (both
+        // thresholds at 9.21, which is what the bounds use).
+        let pv = Matrix3::from_diagonal(&nalgebra::Vector3::new(-0.5, -0.5, 0.0));
+        let m = map(14.5, Matrix2::new(2.0, 0.0, 0.0, 1e-9));
+        let z = [measurement(10.0, 0.0)];
+        let d2 = mahalanobis2(&z[0], m.get(0).unwrap(), &xv, &pv, &r).unwrap();
+        assert!((d2 - 8.1).abs() < 1e-9, "{d2}");
+        associate_nearest(&z, &m, &xv, &pv, &r, 9.21, 9.21, &mut out);
+        assert_eq!(out.matched, [(0, 0)]);
+    }
+
+    /// `predicted_visible` is its definition, the predicted range below 90 %
+    /// of the sensor's and the bearing within ±80°, whatever its pre-test
+    /// skips: on random landmarks, half of them at the range limit (to a
+    /// relative 10⁻⁹, the pre-test's margin) or at the bearing limit.
+    #[test]
+    fn predicted_visible_is_range_and_bearing_inside_their_limits() {
+        let mut rng = stream(14, &[0]);
+        let (range, limit) = (30.0, 27.0);
+        let (mut seen, mut unseen) = (0, 0);
+        for k in 0..40_000 {
+            let pose = Pose::new(
+                rng.random_range(-50.0..50.0),
+                rng.random_range(-50.0..50.0),
+                rng.random_range(-3.1..3.1),
+            );
+            let radius = match k % 4 {
+                0 => limit * (1.0 + rng.random_range(-2e-9..2e-9)),
+                _ => rng.random_range(0.0..40.0),
+            };
+            let bearing = match k % 4 {
+                1 => VISIBLE_BEARING * (1.0 + rng.random_range(-1e-9..1e-9)),
+                3 => -VISIBLE_BEARING * (1.0 + rng.random_range(-1e-9..1e-9)),
+                _ => rng.random_range(-3.1..3.1),
+            };
+            let phi = pose.z + bearing;
+            let at = Vector2::new(pose.x + radius * phi.cos(), pose.y + radius * phi.sin());
+            let lm = Landmark::new(at, Matrix2::identity(), 0);
+            let z = observe(&pose, &lm.mean);
+            let want = z[0] < limit && z[1].abs() < VISIBLE_BEARING;
+            assert_eq!(
+                predicted_visible(&pose, &lm, range),
+                want,
+                "{pose:?} {at:?}"
+            );
+            if want { seen += 1 } else { unseen += 1 }
+        }
+        assert!(seen > 5_000 && unseen > 5_000, "{seen} seen, {unseen} not");
+        // inside the pre-test's rounding margin, visible by its range; at
+        // either limit exactly, not visible
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        let lm = |x: f64| Landmark::new(Vector2::new(x, 0.0), Matrix2::identity(), 0);
+        assert!(predicted_visible(&pose, &lm(limit * (1.0 - 2e-10)), range));
+        assert!(
+            !predicted_visible(&pose, &lm(limit), range),
+            "range 27 of 27"
+        );
+        let turned = Pose::new(0.0, 0.0, -VISIBLE_BEARING);
+        assert_eq!(observe(&turned, &lm(10.0).mean)[1], VISIBLE_BEARING);
+        assert!(!predicted_visible(&turned, &lm(10.0), range), "at 80°");
+        let inside = Pose::new(0.0, 0.0, (-VISIBLE_BEARING).next_up());
+        assert!(
+            predicted_visible(&inside, &lm(10.0), range),
+            "just inside 80°"
+        );
     }
 
     /// The pre-test does not change the association: the same result as

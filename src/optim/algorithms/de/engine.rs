@@ -657,7 +657,6 @@ impl Engine for DeEngine {
         if let Some(s) = st.locked
             && stats.skipped > 0
         {
-            st.generation += stats.skipped;
             st.usage.uses_after[s] += st.np * stats.skipped;
         }
         st.usage

@@ -270,3 +270,35 @@ impl WeightOptimizer for MdeConfig {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn voted(winners: &[Option<usize>]) -> Vec<StrategyUsage> {
+        winners
+            .iter()
+            .enumerate()
+            .map(|(k, &winner)| StrategyUsage {
+                winner,
+                selected_at: winner.map(|_| 10 + k),
+                ..StrategyUsage::default()
+            })
+            .collect()
+    }
+
+    /// The majority of the records' winners, ties to the lowest index, with
+    /// the generation at which the first record choosing it chose; `None`
+    /// when no record chose.
+    #[test]
+    fn majority_winner_counts_votes_and_breaks_ties_low() {
+        let r = voted(&[Some(2), Some(1), None, Some(2), Some(1), Some(0)]);
+        assert_eq!(majority_winner(&r, 3), Some((1, Some(11))));
+        let r = voted(&[Some(2), Some(0), Some(2), Some(0), Some(1)]);
+        assert_eq!(majority_winner(&r, 3), Some((0, Some(11))));
+        let r = voted(&[Some(1), Some(2), Some(2)]);
+        assert_eq!(majority_winner(&r, 3), Some((2, Some(11))));
+        assert_eq!(majority_winner(&voted(&[None, None]), 3), None);
+        assert_eq!(majority_winner(&[], 2), None);
+    }
+}
