@@ -515,6 +515,7 @@ pub fn may_need_pruning(
 mod tests {
     use super::*;
     use crate::rng::stream;
+    use crate::slam::maps::store::TreeStore;
     use rand::RngExt;
 
     fn measurement(range: f64, bearing: f64) -> Measurement {
@@ -861,7 +862,6 @@ mod tests {
     /// test does skip most of each map.
     #[test]
     fn group_test_keeps_every_landmark_in_reach() {
-        use crate::slam::maps::store::TreeStore;
         let mut rng = stream(13, &[0]);
         let (mut visited, mut total, mut in_reach) = (0usize, 0usize, 0usize);
         for _ in 0..60 {
@@ -933,6 +933,17 @@ mod tests {
         assert!(visited * 5 < total, "visited {visited} of {total}");
     }
 
+    /// A tree holding landmark 0 at `at` alone in its leaf, and a second
+    /// leaf far away, so that the first is an inner node's child with a
+    /// bound of its own (a tree of one leaf is visited without a test).
+    fn two_leaves(at: Vector2<f64>, cov: Matrix2<f64>) -> TreeStore {
+        let mut map = TreeStore::default();
+        map.insert(0, Landmark::new(at, cov, 0));
+        let far = Landmark::new(Vector2::new(-1e3, -1e3), Matrix2::identity(), 0);
+        map.insert(1 << 16, far);
+        map
+    }
+
     /// Whether a group holding only the landmark `(at, cov)` is visited by
     /// `for_each_within` with the group test for `z` from the origin at
     /// gate 9, and the landmark's Mahalanobis² to `z[0]`.
@@ -944,14 +955,7 @@ mod tests {
         z: &[Measurement],
         use_bound: bool,
     ) -> (bool, Option<f64>) {
-        use crate::slam::maps::store::TreeStore;
-        let mut map = TreeStore::default();
-        map.insert(0, Landmark::new(at, cov, 0));
-        // A second leaf far away, so that the first one is an inner node's
-        // child with a bound of its own (a tree of one leaf is visited
-        // without a test).
-        let far = Landmark::new(Vector2::new(-1e3, -1e3), Matrix2::identity(), 0);
-        map.insert(1 << 16, far);
+        let map = two_leaves(at, cov);
         let xv = Pose::new(0.0, 0.0, 0.0);
         let d2 = mahalanobis2(&z[0], map.get(0).unwrap(), &xv, pv, r);
         let keep = reach_test(z, &xv, pv, r, 9.0 * (1.0 + MARGIN), use_bound);
@@ -1038,14 +1042,7 @@ mod tests {
     /// out of reach is still matched.
     #[test]
     fn associate_nearest_at_its_edges() {
-        use crate::slam::maps::store::TreeStore;
-        let map = |at: f64, cov: Matrix2<f64>| {
-            let mut map = TreeStore::default();
-            map.insert(0, Landmark::new(Vector2::new(at, 0.0), cov, 0));
-            let far = Landmark::new(Vector2::new(-1e3, -1e3), Matrix2::identity(), 0);
-            map.insert(1 << 16, far);
-            map
-        };
+        let map = |x: f64, cov: Matrix2<f64>| two_leaves(Vector2::new(x, 0.0), cov);
         let xv = Pose::new(0.0, 0.0, 0.0);
         let r = Matrix2::new(1.0, 0.0, 0.0, 1e-2);
         let mut out = Associated::default();
@@ -1141,7 +1138,6 @@ mod tests {
     /// evaluating every pair without it.
     #[test]
     fn associate_nearest_equals_every_pair() {
-        use crate::slam::maps::store::TreeStore;
         let mut rng = stream(12, &[0]);
         for _ in 0..200 {
             let mut map = TreeStore::default();

@@ -15,7 +15,7 @@
 //!   unknown: nearest neighbour with a χ² gate and a new-landmark threshold
 //!   ([`Ekf::observe_nearest`], Bailey's `data_associate`).
 
-use super::spd::{CHECK_EVERY, check_spd_dense};
+use super::spd::{CHECK_EVERY, check_spd, check_spd_dense};
 use crate::error::{Error, Result};
 use crate::metrics::nees;
 use crate::num::wrap_angle;
@@ -105,13 +105,12 @@ impl Ekf {
         if (pose_cov - pose_cov.transpose()).abs().max() > 1e-12 * (1.0 + pose_cov.abs().max()) {
             return Err(Error::input("EKF initial pose covariance", "not symmetric"));
         }
-        if (r - r.transpose()).abs().max() > 1e-12 * (1.0 + r.abs().max()) || r.cholesky().is_none()
-        {
-            return Err(Error::input(
+        check_spd(&r).map_err(|why| {
+            Error::input(
                 "EKF measurement noise R",
-                format!("{r:?} is not symmetric positive definite"),
-            ));
-        }
+                format!("{r:?} is not symmetric positive definite: {why}"),
+            )
+        })?;
         let mut p = Mat::zeros(3, 3);
         for i in 0..3 {
             for j in 0..3 {
